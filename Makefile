@@ -1,0 +1,37 @@
+# Two entry points: `make demo` and `make test`. Both create .venv when missing.
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test lint bench clean
+
+$(BIN)/python:
+	$(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install -q --upgrade pip
+
+# Re-install when the project's metadata changes.
+$(STAMP): $(BIN)/python pyproject.toml
+	$(BIN)/python -m pip install -q -e '.[dev]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/d2a-bench generate --env D2A-PickPlace-v0 --episodes 6 --seed 0 --out demo_out/dataset --workers 2
+	$(BIN)/d2a-bench validate demo_out/dataset
+	$(BIN)/d2a-bench preview demo_out/dataset --out demo_out/preview
+	@echo "Preview: demo_out/preview/contact_sheet.png and demo_out/preview/episodes.gif"
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+lint: $(STAMP)
+	$(BIN)/ruff check d2a_bench tests benchmarks
+	$(BIN)/ruff format --check d2a_bench tests benchmarks
+	$(BIN)/mypy
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_env_step.py
+	$(BIN)/python benchmarks/bench_expert.py
+
+clean:
+	rm -rf $(VENV) demo_out build dist

@@ -1,0 +1,95 @@
+"""The ``d2a-bench`` command line. Each command parses, calls library code, prints."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from d2a_bench.errors import D2AError
+
+
+def _generate(args: argparse.Namespace) -> int:
+    from d2a_bench.dataset.generate import generate_dataset
+
+    manifest = generate_dataset(args.env, args.episodes, args.seed, Path(args.out), args.workers)
+    print(
+        f"{args.out}: {manifest['n_episodes']} episodes, {manifest['n_success']} successful "
+        f"({100 * manifest['expert_success_rate']:.1f} %), {manifest['n_failed']} failed (kept in failed/)"
+    )
+    return 0
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from d2a_bench.dataset.validate import validate_dataset
+
+    report = validate_dataset(Path(args.dir))
+    for line in report.problems:
+        print(f"BROKEN {line}")
+    status = "OK" if report.ok else f"{len(report.problems)} problem(s)"
+    print(f"{args.dir}: {report.n_checked} episodes checked, {status}")
+    return 0 if report.ok else 1
+
+
+def _preview(args: argparse.Namespace) -> int:
+    from d2a_bench.preview import write_preview
+
+    out = Path(args.out) if args.out else Path(args.dir) / "preview"
+    sheet, gif = write_preview(Path(args.dir), out, args.episodes)
+    print(f"wrote {sheet} and {gif}")
+    return 0
+
+
+def _envs(args: argparse.Namespace) -> int:
+    from d2a_bench.registration import get_env_config, known_env_ids
+
+    for env_id in known_env_ids():
+        c = get_env_config(env_id)
+        print(f"{env_id}: {c.camera.width}x{c.camera.height}, {c.episode.frames} frames at "
+              f"{c.episode.fps:g} fps ({c.source})")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="d2a-bench", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser("generate", help="record expert demonstrations into a dataset folder")
+    p.add_argument("--env", default="D2A-PickPlace-v0", help="registered env id (see `d2a-bench envs`)")
+    p.add_argument("--episodes", type=int, required=True, help="number of episodes N")
+    p.add_argument("--seed", type=int, default=0, help="episode i uses seed S + i (default 0)")
+    p.add_argument("--out", required=True, help="dataset folder (created; a re-run resumes it)")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.set_defaults(run=_generate)
+
+    p = sub.add_parser("validate", help="re-read a dataset completely; exit 1 if anything is broken")
+    p.add_argument("dir")
+    p.set_defaults(run=_validate)
+
+    p = sub.add_parser("preview", help="write a contact sheet PNG and a GIF of a few episodes")
+    p.add_argument("dir")
+    p.add_argument("--out", help="output folder (default DIR/preview)")
+    p.add_argument("--episodes", type=int, default=4, help="episodes to show (default 4)")
+    p.set_defaults(run=_preview)
+
+    p = sub.add_parser("envs", help="list the registered env ids")
+    p.set_defaults(run=_envs)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    run: Callable[[argparse.Namespace], int] = args.run
+    try:
+        return run(args)
+    except D2AError as exc:
+        print(f"d2a-bench {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"d2a-bench {args.command}: interrupted; re-run the same command to resume", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

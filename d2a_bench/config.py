@@ -1,0 +1,384 @@
+"""Typed env configuration read from ``envs/<ID>.yaml``.
+
+Every key is checked when the file is read: a missing, unknown, mistyped or
+inconsistent key raises :class:`~d2a_bench.errors.ConfigError` naming the file
+and the key, so a bad variant fails at registration time rather than in a
+worker process halfway through a dataset.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from d2a_bench.errors import ConfigError
+
+SHAPES = ("cube", "can", "cup", "block")
+"""Object shapes the scene builder knows (see :mod:`d2a_bench.sim.objects`)."""
+
+
+@dataclass(frozen=True)
+class Range:
+    """A closed interval ``[low, high]`` sampled uniformly."""
+
+    low: float
+    high: float
+
+
+@dataclass(frozen=True)
+class EpisodeConfig:
+    frames: int
+    """Frames per episode N (the video length); an episode has N-1 actions."""
+    fps: float
+    """Frame rate [Hz]; one action spans ``1/fps`` seconds."""
+
+    @property
+    def frame_period_s(self) -> float:
+        return 1.0 / self.fps
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    pos_m: tuple[float, float, float]
+    """Camera position in the world frame [m]."""
+    lookat_m: tuple[float, float, float]
+    """Point the optical axis passes through [m]."""
+    fovy_deg: float
+    """Vertical field of view [deg]."""
+    width: int
+    height: int
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    arm_geometry: str
+    """``visual`` (detailed meshes) or ``collision`` (low-poly, ~5x faster)."""
+    show_target: bool
+    """Draw the target region in camera images (debugging only)."""
+
+
+@dataclass(frozen=True)
+class DepthConfig:
+    near_m: float
+    """Planar depth mapped to relative depth 0 [m]."""
+    far_m: float
+    """Planar depth mapped to relative depth 1 [m]."""
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    max_timestep_s: float
+    """Upper bound on the MuJoCo timestep; the actual one divides the frame period."""
+
+
+@dataclass(frozen=True)
+class ShapeConfig:
+    name: str
+    size_m: tuple[Range, ...]
+    """Per-shape size parameters (see :mod:`d2a_bench.sim.objects`)."""
+    weight: float
+    """Relative probability of drawing this shape as the manipulated object."""
+
+
+@dataclass(frozen=True)
+class SceneConfig:
+    table_half_size_m: tuple[float, float]
+    table_centre_m: tuple[float, float]
+    object_region_x_m: Range
+    object_region_y_m: Range
+    target_region_x_m: Range
+    target_region_y_m: Range
+    min_start_target_distance_m: float
+    yaw_range_deg: Range
+    shapes: tuple[ShapeConfig, ...]
+    colours: tuple[tuple[str, tuple[float, float, float]], ...]
+    colour_jitter: float
+    distractors_min: int
+    distractors_max: int
+    clearance_m: float
+    """Minimum gap between any two objects' footprints, and to the target [m]."""
+    density_kg_m3: float
+
+
+@dataclass(frozen=True)
+class SuccessConfig:
+    position_tolerance_m: float
+    """Object centre to target centre, in the table plane [m]."""
+    min_lift_m: float
+    """The object must have been lifted at least this high at some point [m]."""
+    rest_height_tolerance_m: float
+    """Object bottom within this height of the table top counts as resting [m]."""
+    rest_speed_m_s: float
+    """Object speed below this counts as resting [m/s]."""
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Everything an env id stands for; one per ``envs/*.yaml`` file."""
+
+    env_id: str
+    task: str
+    """Name of the env class in :data:`d2a_bench.registration.TASKS`."""
+    description: str
+    episode: EpisodeConfig
+    camera: CameraConfig
+    render: RenderConfig
+    depth: DepthConfig
+    physics: PhysicsConfig
+    scene: SceneConfig
+    success: SuccessConfig
+    source: str
+    """The YAML file this config was read from."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready copy, recorded in every dataset and result."""
+        from dataclasses import asdict
+
+        return asdict(self)
+
+
+class _Section:
+    """Reads one mapping of the YAML file, remembering where it is for errors."""
+
+    def __init__(self, data: Any, where: str, source: str) -> None:
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"{source}: '{where}' must be a mapping, got {type(data).__name__}")
+        self._data = dict(data)
+        self._where = where
+        self._source = source
+        self._used: set[str] = set()
+
+    def _key(self, key: str) -> str:
+        return f"{self._where}.{key}" if self._where else key
+
+    def fail(self, key: str, message: str) -> ConfigError:
+        return ConfigError(f"{self._source}: key '{self._key(key)}' {message}")
+
+    def raw(self, key: str, default: Any = ...) -> Any:
+        self._used.add(key)
+        if key not in self._data:
+            if default is ...:
+                raise self.fail(key, "is missing")
+            return default
+        return self._data[key]
+
+    def section(self, key: str) -> _Section:
+        return _Section(self.raw(key), self._key(key), self._source)
+
+    def number(self, key: str, default: Any = ..., *, positive: bool = False) -> float:
+        value = self.raw(key, default)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            raise self.fail(key, f"must be a finite number, got {value!r}")
+        if positive and value <= 0:
+            raise self.fail(key, f"must be positive, got {value!r}")
+        return float(value)
+
+    def integer(self, key: str, default: Any = ..., *, minimum: int = 0) -> int:
+        value = self.raw(key, default)
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(key, f"must be an integer, got {value!r}")
+        if value < minimum:
+            raise self.fail(key, f"must be at least {minimum}, got {value}")
+        return value
+
+    def flag(self, key: str, default: Any = ...) -> bool:
+        value = self.raw(key, default)
+        if not isinstance(value, bool):
+            raise self.fail(key, f"must be true or false, got {value!r}")
+        return value
+
+    def text(self, key: str, default: Any = ..., *, choices: tuple[str, ...] = ()) -> str:
+        value = self.raw(key, default)
+        if not isinstance(value, str):
+            raise self.fail(key, f"must be a string, got {value!r}")
+        if choices and value not in choices:
+            raise self.fail(key, f"must be one of {', '.join(choices)}; got {value!r}")
+        return value
+
+    def vector(self, key: str, length: int) -> tuple[float, ...]:
+        value = self.raw(key)
+        ok = isinstance(value, (list, tuple)) and len(value) == length
+        if not ok or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
+            raise self.fail(key, f"must be a list of {length} numbers, got {value!r}")
+        return tuple(float(v) for v in value)
+
+    def range(self, key: str, *, positive: bool = False) -> Range:
+        low, high = self.vector(key, 2)
+        if low > high:
+            raise self.fail(key, f"must be [low, high] with low <= high, got [{low}, {high}]")
+        if positive and low <= 0:
+            raise self.fail(key, f"must be positive, got [{low}, {high}]")
+        return Range(low, high)
+
+    def close(self) -> None:
+        unknown = sorted(set(self._data) - self._used)
+        if unknown:
+            raise self.fail(unknown[0], "is not a known setting (misspelt?)")
+
+
+# Size parameters of each shape, in the order sim.objects expects them.
+_SHAPE_SIZE_KEYS = {
+    "cube": ("half_size_m",),
+    "can": ("radius_m", "half_height_m"),
+    "cup": ("radius_m", "half_height_m", "wall_m"),
+    "block": ("half_width_m", "half_length_m", "half_height_m"),
+}
+
+
+def _read_shapes(sec: _Section) -> tuple[ShapeConfig, ...]:
+    shapes = []
+    names = list(sec._data)
+    if not names:
+        raise sec.fail("", "must list at least one shape")
+    for name in names:
+        if name not in SHAPES:
+            raise sec.fail(name, f"is not a known shape; known shapes: {', '.join(SHAPES)}")
+        shape = sec.section(name)
+        sizes = tuple(shape.range(k, positive=True) for k in _SHAPE_SIZE_KEYS[name])
+        weight = shape.number("weight", 1.0, positive=True)
+        shape.close()
+        shapes.append(ShapeConfig(name, sizes, weight))
+    return tuple(shapes)
+
+
+def _read_colours(sec: _Section) -> tuple[tuple[str, tuple[float, float, float]], ...]:
+    colours = []
+    for name in list(sec._data):
+        rgb = sec.vector(name, 3)
+        if not all(0.0 <= c <= 1.0 for c in rgb):
+            raise sec.fail(name, f"must hold RGB values in [0, 1], got {list(rgb)}")
+        colours.append((name, (rgb[0], rgb[1], rgb[2])))
+    if len(colours) < 3:
+        raise sec.fail("", "must name at least 3 colours (object + 2 distractors differ)")
+    return tuple(colours)
+
+
+def parse_env_config(data: Any, source: str = "<memory>") -> EnvConfig:
+    """Validates a parsed YAML document and returns its :class:`EnvConfig`.
+
+    Raises:
+        ConfigError: naming the file and the offending key.
+    """
+    top = _Section(data, "", source)
+    env_id = top.text("id")
+    task = top.text("task", "pick_place")
+    description = top.text("description", "")
+
+    ep = top.section("episode")
+    episode = EpisodeConfig(frames=ep.integer("frames", minimum=10), fps=ep.number("fps", positive=True))
+    ep.close()
+
+    cam = top.section("camera")
+    pos, lookat = cam.vector("pos_m", 3), cam.vector("lookat_m", 3)
+    camera = CameraConfig(
+        pos_m=(pos[0], pos[1], pos[2]),
+        lookat_m=(lookat[0], lookat[1], lookat[2]),
+        fovy_deg=cam.number("fovy_deg", positive=True),
+        width=cam.integer("width", minimum=16),
+        height=cam.integer("height", minimum=16),
+    )
+    if camera.fovy_deg >= 170:
+        raise cam.fail("fovy_deg", f"must be below 170 degrees, got {camera.fovy_deg}")
+    if math.dist(pos, lookat) < 1e-6:
+        raise cam.fail("lookat_m", "must differ from pos_m")
+    cam.close()
+
+    ren = top.section("render")
+    render = RenderConfig(
+        arm_geometry=ren.text("arm_geometry", choices=("visual", "collision")),
+        show_target=ren.flag("show_target", False),
+    )
+    ren.close()
+
+    dep = top.section("depth")
+    depth = DepthConfig(near_m=dep.number("near_m", positive=True), far_m=dep.number("far_m", positive=True))
+    if depth.far_m <= depth.near_m:
+        raise dep.fail("far_m", f"must exceed near_m ({depth.near_m}), got {depth.far_m}")
+    dep.close()
+
+    phy = top.section("physics") if "physics" in top._data else _Section({}, "physics", source)
+    physics = PhysicsConfig(max_timestep_s=phy.number("max_timestep_s", 0.002, positive=True))
+    if physics.max_timestep_s > episode.frame_period_s:
+        raise phy.fail("max_timestep_s", "must not exceed the frame period 1/fps")
+    phy.close()
+
+    sc = top.section("scene")
+    table = sc.section("table")
+    half = table.vector("half_size_m", 2)
+    centre = table.vector("centre_m", 2)
+    table.close()
+    obj = sc.section("object_region")
+    tgt = sc.section("target_region")
+    dis = sc.section("distractors")
+    scene = SceneConfig(
+        table_half_size_m=(half[0], half[1]),
+        table_centre_m=(centre[0], centre[1]),
+        object_region_x_m=obj.range("x_m"),
+        object_region_y_m=obj.range("y_m"),
+        target_region_x_m=tgt.range("x_m"),
+        target_region_y_m=tgt.range("y_m"),
+        min_start_target_distance_m=sc.number("min_start_target_distance_m", positive=True),
+        yaw_range_deg=sc.range("yaw_range_deg"),
+        shapes=_read_shapes(sc.section("shapes")),
+        colours=_read_colours(sc.section("colours")),
+        colour_jitter=sc.number("colour_jitter", 0.0),
+        distractors_min=dis.integer("min"),
+        distractors_max=dis.integer("max"),
+        clearance_m=dis.number("clearance_m", positive=True),
+        density_kg_m3=sc.number("density_kg_m3", positive=True),
+    )
+    obj.close(), tgt.close()
+    if scene.distractors_max < scene.distractors_min:
+        raise dis.fail("max", f"must be >= min ({scene.distractors_min}), got {scene.distractors_max}")
+    if scene.distractors_max > 2:
+        raise dis.fail("max", f"must be at most 2 (the scene holds 2 distractor slots per shape), got {scene.distractors_max}")
+    dis.close()
+    regions = {
+        "object_region": (scene.object_region_x_m, scene.object_region_y_m),
+        "target_region": (scene.target_region_x_m, scene.target_region_y_m),
+    }
+    for name, (rx, ry) in regions.items():
+        corners = (rx.low - centre[0], rx.high - centre[0], ry.low - centre[1], ry.high - centre[1])
+        if max(abs(c) for c in corners[:2]) > half[0] or max(abs(c) for c in corners[2:]) > half[1]:
+            raise sc.fail(name, "must lie on the table (scene.table)")
+    sc.close()
+
+    suc = top.section("success")
+    success = SuccessConfig(
+        position_tolerance_m=suc.number("position_tolerance_m", positive=True),
+        min_lift_m=suc.number("min_lift_m", positive=True),
+        rest_height_tolerance_m=suc.number("rest_height_tolerance_m", positive=True),
+        rest_speed_m_s=suc.number("rest_speed_m_s", positive=True),
+    )
+    suc.close()
+    top.close()
+    return EnvConfig(
+        env_id=env_id,
+        task=task,
+        description=description,
+        episode=episode,
+        camera=camera,
+        render=render,
+        depth=depth,
+        physics=physics,
+        scene=scene,
+        success=success,
+        source=source,
+    )
+
+
+def load_env_config(path: str | Path) -> EnvConfig:
+    """Reads and validates one env YAML file."""
+    path = Path(path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML ({exc})") from exc
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot be read ({exc.strerror})") from exc
+    return parse_env_config(data, str(path))

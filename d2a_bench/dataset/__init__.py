@@ -1,0 +1,1 @@
+"""Demonstration datasets on disk: layout, writing, reading, validation, generation."""

@@ -1,0 +1,306 @@
+"""``D2A-PickPlace-*``: Franka Panda pick-and-place with an RGB-D camera.
+
+Task and success (thresholds in the env's YAML, ``success:``): the episode
+succeeds when, at its last frame, the manipulated object's centre lies within
+``position_tolerance_m`` of the target centre in the table plane, the object
+rests on the table (bottom within ``rest_height_tolerance_m`` of the table
+top, speed below ``rest_speed_m_s``), no finger touches it, and at some point
+it was lifted at least ``min_lift_m`` above its start (a pick, not a push).
+``info["success"]`` reports this condition at every step; the reward is 1.0
+while it holds and 0.0 otherwise, with dense shaping terms in
+``info["reward_terms"]``.
+
+Action: ``Box(8)``, 7 absolute arm joint targets [rad] and a gripper command in
+[0, 1] (0 open, 1 closed); one action per video frame, the targets ramped
+linearly from the previous action's over the frame. Observation: a ``Dict``
+with ``rgb`` (H, W, 3) uint8, ``depth`` (H, W) float32 planar depth [m] and
+``joints`` (8,): the arm joint angles [rad] and the gripper opening [m].
+The time limit (N-1 steps for N frames) belongs to the registration.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+from gymnasium import spaces
+from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
+from numpy.typing import NDArray
+
+from d2a_bench.camera import T_world_cam, intrinsics, project, relative_depth
+from d2a_bench.config import EnvConfig, load_env_config
+from d2a_bench.errors import InvalidArgumentError
+from d2a_bench.paths import assets_dir
+from d2a_bench.sim import objects
+from d2a_bench.sim.layout import Layout, PlacedObject, sample_layout
+from d2a_bench.sim.render import CameraRenderer
+from d2a_bench.sim.scene import (
+    FINGER_OPEN_M,
+    HOME_ARM_QPOS,
+    SceneIds,
+    build_model,
+    parked_position,
+    substeps_per_frame,
+)
+
+_DIVERGENCE_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQACC,
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+)
+_RAMP_CHUNKS = 8
+"""Pieces of a frame over which the targets are ramped (~16 ms each at 8 fps)."""
+
+
+class PickPlaceEnv(MujocoEnv):
+    """Pick-and-place with a Franka Panda; see the module docstring.
+
+    Args:
+        config: The env config, or the path of its YAML file.
+        render_mode: ``rgb_array``, ``depth_array``, ``rgbd_tuple`` or None.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "depth_array", "rgbd_tuple"], "render_fps": 8}
+
+    def __init__(self, config: EnvConfig | str | Path, render_mode: str | None = None) -> None:
+        if not isinstance(config, EnvConfig):
+            config = load_env_config(config)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise InvalidArgumentError(
+                f"render_mode {render_mode!r} is not supported; use one of "
+                f"{', '.join(self.metadata['render_modes'])} or None"
+            )
+        self.config = config
+        self.metadata = {**type(self).metadata, "render_fps": round(config.episode.fps)}
+        cam = config.camera
+        h, w = cam.height, cam.width
+        observation_space = spaces.Dict(
+            {
+                "rgb": spaces.Box(0, 255, (h, w, 3), np.uint8),
+                "depth": spaces.Box(0.0, np.inf, (h, w), np.float32),
+                "joints": spaces.Box(-np.inf, np.inf, (8,), np.float64),
+            }
+        )
+        self._ids: SceneIds
+        super().__init__(
+            str(assets_dir() / "scenes" / "pick_place_scene.xml"),
+            substeps_per_frame(config),
+            observation_space,
+            render_mode=render_mode,
+            width=w,
+            height=h,
+        )
+        self.observation_space = spaces.Dict(
+            {
+                "rgb": observation_space["rgb"],
+                "depth": observation_space["depth"],
+                "joints": spaces.Box(
+                    np.r_[self._arm_low, 0.0], np.r_[self._arm_high, 2 * FINGER_OPEN_M], (8,), np.float64
+                ),
+            }
+        )
+        self.intrinsics = intrinsics(cam)
+        self.T_world_cam = T_world_cam(cam)
+        self._renderer: CameraRenderer | None = None
+        self._layout: Layout | None = None
+        self._target_cmd = np.zeros(8)
+        self._start_z = 0.0
+        self._max_lift_m = 0.0
+
+    # -- MujocoEnv hooks ------------------------------------------------------
+
+    def _initialize_simulation(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
+        # The scene is assembled from the env config, not read from one file.
+        model, self._ids = build_model(self.config)
+        return model, mujoco.MjData(model)
+
+    def _set_action_space(self) -> spaces.Box:
+        # 7 joint targets + 1 gripper command, not the model's 9 actuators.
+        self._arm_low, self._arm_high = self._ids.arm_range[:, 0], self._ids.arm_range[:, 1]
+        self.action_space = spaces.Box(
+            np.r_[self._arm_low, 0.0].astype(np.float32),
+            np.r_[self._arm_high, 1.0].astype(np.float32),
+            dtype=np.float32,
+        )
+        return self.action_space
+
+    def reset_model(self) -> dict[str, NDArray[Any]]:
+        layout = sample_layout(self.config.scene, self.np_random)
+        self._apply_layout(layout)
+        self._target_cmd = np.r_[HOME_ARM_QPOS, 0.0]
+        self.data.ctrl[self._ids.arm_actuators] = HOME_ARM_QPOS
+        self.data.ctrl[self._ids.finger_actuators] = FINGER_OPEN_M
+        mujoco.mj_forward(self.model, self.data)
+        self._start_z = float(self.data.xpos[self._ids.slot_bodies[0], 2])
+        self._max_lift_m = 0.0
+        return self._get_obs()
+
+    def step(self, action: NDArray[Any]) -> tuple[dict[str, NDArray[Any]], float, bool, bool, dict[str, Any]]:
+        action = np.asarray(action, dtype=np.float64)
+        if action.shape != (8,) or not np.all(np.isfinite(action)):
+            raise InvalidArgumentError(
+                f"an action is 8 finite numbers (7 joint targets [rad], gripper in [0, 1]); got shape {action.shape}"
+            )
+        target = np.clip(action, self.action_space.low, self.action_space.high)
+        before = mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_INTEGRATION)
+        saved = np.empty(before)
+        mujoco.mj_getState(self.model, self.data, saved, mujoco.mjtState.mjSTATE_INTEGRATION)
+        warnings_before = [self.data.warning[w].number for w in _DIVERGENCE_WARNINGS]
+
+        start = self._target_cmd
+        bounds = np.linspace(0, self.frame_skip, _RAMP_CHUNKS + 1).round().astype(int)
+        for k in range(_RAMP_CHUNKS):
+            self._set_ctrl(start + (target - start) * ((k + 1) / _RAMP_CHUNKS))
+            mujoco.mj_step(self.model, self.data, nstep=int(bounds[k + 1] - bounds[k]))
+        self._target_cmd = target
+
+        diverged = any(
+            self.data.warning[w].number > n for w, n in zip(_DIVERGENCE_WARNINGS, warnings_before)
+        ) or not np.all(np.isfinite(self.data.qpos))
+        if diverged:
+            # MuJoCo resets a diverged simulation; show the last good state instead.
+            mujoco.mj_setState(self.model, self.data, saved, mujoco.mjtState.mjSTATE_INTEGRATION)
+            mujoco.mj_forward(self.model, self.data)
+        lift = float(self.data.xpos[self._ids.slot_bodies[0], 2]) - self._start_z
+        self._max_lift_m = max(self._max_lift_m, lift)
+
+        obs = self._get_obs()
+        info = self._info(sim_diverged=diverged)
+        reward = 1.0 if info["success"] else 0.0
+        return obs, reward, diverged, False, info
+
+    def _get_obs(self) -> dict[str, NDArray[Any]]:
+        rgb, depth = self._camera().rgbd(self.data)
+        joints = np.r_[self.data.qpos[self._ids.arm_qpos], self.data.qpos[self._ids.finger_qpos].sum()]
+        return {"rgb": rgb, "depth": depth, "joints": joints.astype(np.float64)}
+
+    def _get_reset_info(self) -> dict[str, Any]:
+        return self._info(sim_diverged=False)
+
+    # -- rendering ------------------------------------------------------------
+
+    def render(self) -> Any:  # type: ignore[override]
+        """The current camera image(s), as the render mode asks.
+
+        Overrides MujocoEnv.render so that render() and observations come from
+        the same camera and renderer (MujocoEnv's returns raw z-buffer depth).
+        """
+        if self.render_mode is None:
+            return None
+        rgb, depth = self._camera().rgbd(self.data)
+        return {"rgb_array": rgb, "depth_array": depth, "rgbd_tuple": (rgb, depth)}[self.render_mode]
+
+    def object_geom_ids(self) -> NDArray[np.int32]:
+        """(H, W) geom id seen at each pixel, -1 for none (for masks)."""
+        return self._camera().geom_ids(self.data)
+
+    def _camera(self) -> CameraRenderer:
+        if self._renderer is None:
+            cam = self.config.camera
+            self._renderer = CameraRenderer(self.model, self._ids.camera, cam.width, cam.height)
+        return self._renderer
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+        super().close()
+
+    def __getstate__(self) -> dict[str, Any]:
+        # GL contexts do not pickle; the copy makes its own on first render.
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
+
+    # -- scene ------------------------------------------------------------------
+
+    @property
+    def layout(self) -> Layout:
+        """The layout sampled at the last reset."""
+        if self._layout is None:
+            raise InvalidArgumentError("call reset() before asking for the layout")
+        return self._layout
+
+    @property
+    def ids(self) -> SceneIds:
+        """Model indices of the robot, camera and object slots."""
+        return self._ids
+
+    def _apply_layout(self, layout: Layout) -> None:
+        self._layout = layout
+        ids, model = self._ids, self.model
+        placed: list[PlacedObject | None] = [layout.object, *layout.distractors]
+        placed += [None] * (len(ids.slot_bodies) - len(placed))
+        for body, geoms, obj in zip(ids.slot_bodies, ids.slot_geoms, placed):
+            geometry = obj.geometry if obj is not None else None
+            rgba = obj.rgba if obj is not None else (0.0, 0.0, 0.0, 0.0)
+            objects.apply_geometry(model, body, list(geoms), geometry, rgba, self.config.scene.density_kg_m3)
+        model.geom_pos[ids.target_geom, :2] = layout.target_xy_m
+        # Masses changed: recompute derived constants. This resets qpos to
+        # qpos0, so the state is written afterwards.
+        mujoco.mj_setConst(model, self.data)
+        mujoco.mj_resetData(model, self.data)
+        self.data.qpos[ids.arm_qpos] = HOME_ARM_QPOS
+        self.data.qpos[ids.finger_qpos] = FINGER_OPEN_M
+        for k, (adr, obj) in enumerate(zip(ids.slot_qpos, placed)):
+            if obj is None:
+                self.data.qpos[adr : adr + 3] = parked_position(k)
+                self.data.qpos[adr + 3 : adr + 7] = (1.0, 0.0, 0.0, 0.0)
+            else:
+                h = obj.geometry.half_height_m
+                self.data.qpos[adr : adr + 3] = (*obj.xy_m, h)
+                self.data.qpos[adr + 3 : adr + 7] = (np.cos(obj.yaw_rad / 2), 0.0, 0.0, np.sin(obj.yaw_rad / 2))
+
+    def _set_ctrl(self, cmd: NDArray[np.float64]) -> None:
+        self.data.ctrl[self._ids.arm_actuators] = cmd[:7]
+        self.data.ctrl[self._ids.finger_actuators] = FINGER_OPEN_M * (1.0 - cmd[7])
+
+    def _finger_contacts(self) -> tuple[bool, bool]:
+        """Whether the left and the right finger touch the manipulated object."""
+        n = self.data.ncon
+        if n == 0:
+            return False, False
+        pairs = self.data.contact.geom[:n]
+        obj_geoms = np.asarray(self._ids.slot_geoms[0])
+        left, right = self._ids.finger_geoms_left, self._ids.finger_geoms_right
+        touching = np.isin(pairs, obj_geoms)
+        other = np.where(touching[:, 0], pairs[:, 1], pairs[:, 0])
+        mask = touching.any(axis=1)
+        return bool(np.isin(other[mask], left).any()), bool(np.isin(other[mask], right).any())
+
+    def _info(self, *, sim_diverged: bool) -> dict[str, Any]:
+        ids, d, cfg = self._ids, self.data, self.config
+        body = ids.slot_bodies[0]
+        pos = d.xpos[body].copy()
+        quat = d.xquat[body].copy()
+        speed = float(np.linalg.norm(d.qvel[ids.slot_dof[0] : ids.slot_dof[0] + 3]))
+        target = np.array([*self.layout.target_xy_m, 0.0])
+        xy_px, z_m = project(pos[None], self.intrinsics, self.T_world_cam)
+        left, right = self._finger_contacts()
+        half_h = self.layout.object.geometry.half_height_m
+        s = cfg.success
+        placed = float(np.linalg.norm(pos[:2] - target[:2])) <= s.position_tolerance_m
+        resting = pos[2] <= half_h + s.rest_height_tolerance_m and speed <= s.rest_speed_m_s
+        released = not (left or right)
+        lifted = self._max_lift_m >= s.min_lift_m
+        ee = d.site_xpos[ids.ee_site]
+        return {
+            "object_pos_m": pos,
+            "object_quat_wxyz": quat,
+            "object_px": xy_px[0],
+            "object_rel_depth": float(relative_depth(z_m[0], cfg.depth)),
+            "target_pos_m": target,
+            "ee_pos_m": ee.copy(),
+            "is_grasped": left and right,
+            "max_lift_m": self._max_lift_m,
+            "success": bool(placed and resting and released and lifted and not sim_diverged),
+            "sim_diverged": sim_diverged,
+            "reward_terms": {
+                "reach": -float(np.linalg.norm(ee - pos)),
+                "grasp": float(left and right),
+                "lift": min(self._max_lift_m / s.min_lift_m, 1.0),
+                "place": -float(np.linalg.norm(pos[:2] - target[:2])),
+            },
+        }

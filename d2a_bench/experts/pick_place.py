@@ -1,0 +1,209 @@
+"""A scripted pick-and-place expert on mink differential IK.
+
+The expert reads the object's pose and the target from the simulator at reset
+(methods under evaluation never can), plans an end-effector path through the
+phases reach, descend, grasp, lift, transfer, lower, release and retreat,
+time-scaled so that the whole task fills the episode's N-1 frame transitions,
+and tracks it with mink: a ``FrameTask`` on the end-effector site, a
+``PostureTask`` towards the home pose, configuration and velocity limits, and
+the daqp QP solver. Each frame's joint targets are the IK configuration after
+``ik_iterations`` solver steps towards that frame's waypoint.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mink
+import numpy as np
+from numpy.typing import NDArray
+
+from d2a_bench.errors import InvalidArgumentError, SimulationError
+from d2a_bench.sim.scene import ARM_JOINTS, EE_SITE, HOME_ARM_QPOS
+
+PHASES = ("reach", "descend", "grasp", "lift", "transfer", "lower", "release", "retreat")
+"""Expert phases, in order."""
+
+_PHASE_WEIGHTS = (9, 5, 3, 5, 10, 5, 3, 8)
+"""Relative durations; at 49 frames these are the frame transitions per phase."""
+
+_GRIPPER_CLOSED_IN = frozenset({"grasp", "lift", "transfer", "lower"})
+
+# Finger geometry of the gymnasium-robotics Panda, relative to its
+# ``end_effector`` site: the fingertips reach 5.0 cm below the site and the
+# finger pads span 1 to 4.3 cm below it.
+_TIP_BELOW_SITE_M = 0.050
+_PAD_CENTRE_BELOW_SITE_M = 0.017
+_TIP_CLEARANCE_M = 0.008
+
+
+@dataclass(frozen=True)
+class ExpertConfig:
+    """Tunable parts of the expert's plan."""
+
+    ik_iterations: int = 3
+    """mink solver steps per frame."""
+    approach_height_m: float = 0.10
+    """Pre-grasp height of the end-effector above its grasp height [m]."""
+    lift_height_m: float = 0.15
+    """Carry height above the grasp height [m]."""
+    place_drop_m: float = 0.004
+    """The object is released this far above its resting height [m]."""
+    retreat_height_m: float = 0.15
+    """How far the hand rises after releasing [m]."""
+    max_joint_speed_rad_s: float = 2.0
+    """Velocity limit of every arm joint in the IK [rad/s]."""
+    posture_cost: float = 1e-2
+    solver: str = "daqp"
+
+    def __post_init__(self) -> None:
+        if self.ik_iterations < 1:
+            raise InvalidArgumentError(f"ik_iterations must be at least 1, got {self.ik_iterations}")
+        if self.max_joint_speed_rad_s <= 0:
+            raise InvalidArgumentError("max_joint_speed_rad_s must be positive")
+
+
+def phase_schedule(transitions: int) -> tuple[str, ...]:
+    """The phase of each of ``transitions`` frame transitions.
+
+    Durations follow ``_PHASE_WEIGHTS``, rounded by largest remainder so they add
+    up exactly; every phase gets at least one transition.
+    """
+    if transitions < len(PHASES):
+        raise InvalidArgumentError(f"an episode needs at least {len(PHASES) + 1} frames")
+    total = sum(_PHASE_WEIGHTS)
+    spare = transitions - len(PHASES)
+    raw = [w / total * spare for w in _PHASE_WEIGHTS]
+    counts = [1 + math.floor(r) for r in raw]
+    order = sorted(range(len(raw)), key=lambda i: raw[i] - math.floor(raw[i]), reverse=True)
+    for i in order[: transitions - sum(counts)]:
+        counts[i] += 1
+    return tuple(p for p, c in zip(PHASES, counts) for _ in range(c))
+
+
+def _min_jerk(s: float) -> float:
+    return s * s * s * (10 - 15 * s + 6 * s * s)
+
+
+def grasp_yaw(object_yaw_rad: float, symmetry_deg: float) -> float:
+    """Gripper yaw [rad] that closes across the object's grasp faces.
+
+    The gripper's closing axis is its site's y axis, which points along world
+    -y at yaw 0; a shape's grasp faces are normal to its body x axis. Among the
+    symmetric choices the one nearest yaw 0 keeps the wrist mid-range.
+    """
+    if symmetry_deg <= 0:
+        return 0.0
+    period = math.radians(symmetry_deg)
+    yaw = object_yaw_rad + math.pi / 2
+    return (yaw + period / 2) % period - period / 2
+
+
+def _down_rotation(yaw: float) -> NDArray[np.float64]:
+    c, s = math.cos(yaw), math.sin(yaw)
+    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return Rz @ np.diag([1.0, -1.0, -1.0])
+
+
+class PickPlaceExpert:
+    """Plans and tracks a pick-and-place for a ``PickPlaceEnv``.
+
+    Call :meth:`reset` after every ``env.reset``, then :meth:`act` once per
+    frame transition.
+
+    Args:
+        env: The (unwrapped) pick-and-place env whose state the expert reads.
+        config: Plan parameters.
+    """
+
+    def __init__(self, env: object, config: ExpertConfig | None = None) -> None:
+        from d2a_bench.envs.pick_place import PickPlaceEnv
+
+        env = getattr(env, "unwrapped", env)
+        if not isinstance(env, PickPlaceEnv):
+            raise InvalidArgumentError(f"PickPlaceExpert drives a PickPlaceEnv, got {type(env).__name__}")
+        self.env = env
+        self.config = config or ExpertConfig()
+        model = env.model
+        self._configuration = mink.Configuration(model)
+        self._frame_task = mink.FrameTask(EE_SITE, "site", position_cost=1.0, orientation_cost=0.5)
+        self._posture = mink.PostureTask(model, cost=self.config.posture_cost)
+        speed = self.config.max_joint_speed_rad_s
+        self._limits = [
+            mink.ConfigurationLimit(model),
+            mink.VelocityLimit(model, {name: speed for name in ARM_JOINTS}),
+        ]
+        self.schedule = phase_schedule(env.config.episode.frames - 1)
+        self._frame = 0
+        self._waypoints: list[tuple[NDArray[np.float64], float]] = []
+
+    @property
+    def phase(self) -> str:
+        """The phase of the next transition."""
+        return self.schedule[min(self._frame, len(self.schedule) - 1)]
+
+    def reset(self) -> None:
+        """Plans the episode from the simulator's current (just reset) state."""
+        env, cfg = self.env, self.config
+        q = env.data.qpos.copy()
+        self._configuration.update(q)
+        home_q = q.copy()
+        home_q[env.ids.arm_qpos] = HOME_ARM_QPOS
+        self._posture.set_target(home_q)
+        self._frame = 0
+
+        layout = env.layout
+        geometry = layout.object.geometry
+        start_site = env.data.site_xpos[env.ids.ee_site].copy()
+        centre_z = geometry.half_height_m
+        grasp_z = max(centre_z + _PAD_CENTRE_BELOW_SITE_M, _TIP_BELOW_SITE_M + _TIP_CLEARANCE_M)
+        obj = np.array([*layout.object.xy_m, grasp_z])
+        tgt = np.array([*layout.target_xy_m, grasp_z + cfg.place_drop_m])
+        up = np.array([0.0, 0.0, 1.0])
+        keyframes = {
+            "start": start_site,
+            "reach": obj + up * cfg.approach_height_m,
+            "descend": obj,
+            "grasp": obj,
+            "lift": obj + up * cfg.lift_height_m,
+            "transfer": tgt + up * cfg.lift_height_m,
+            "lower": tgt,
+            "release": tgt,
+            "retreat": tgt + up * cfg.retreat_height_m,
+        }
+        yaw = grasp_yaw(layout.object.yaw_rad, geometry.symmetry_deg)
+
+        # One waypoint (site position, gripper yaw) per frame transition.
+        waypoints = []
+        previous = "start"
+        for phase in PHASES:
+            n = self.schedule.count(phase)
+            a, b = keyframes[previous], keyframes[phase]
+            for k in range(1, n + 1):
+                s = _min_jerk(k / n)
+                phase_yaw = yaw * s if phase == "reach" else yaw
+                waypoints.append((a + (b - a) * s, phase_yaw))
+            previous = phase
+        self._waypoints = waypoints
+
+    def act(self) -> NDArray[np.float32]:
+        """The action for the next frame transition: 7 joint targets + gripper."""
+        if not self._waypoints:
+            raise SimulationError("call PickPlaceExpert.reset() after env.reset() before act()")
+        index = min(self._frame, len(self._waypoints) - 1)
+        pos, yaw = self._waypoints[index]
+        self._frame_task.set_target(
+            mink.SE3.from_rotation_and_translation(mink.SO3.from_matrix(_down_rotation(yaw)), pos)
+        )
+        dt = self.env.config.episode.frame_period_s / self.config.ik_iterations
+        conf = self._configuration
+        for _ in range(self.config.ik_iterations):
+            velocity = mink.solve_ik(
+                conf, [self._frame_task, self._posture], dt, self.config.solver, damping=1e-3, limits=self._limits
+            )
+            conf.integrate_inplace(velocity, dt)
+        gripper = 1.0 if self.schedule[index] in _GRIPPER_CLOSED_IN else 0.0
+        self._frame += 1
+        joints = conf.q[self.env.ids.arm_qpos]
+        return np.r_[joints, gripper].astype(np.float32)

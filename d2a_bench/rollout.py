@@ -1,0 +1,117 @@
+"""Runs the expert in an env and records an :class:`~d2a_bench.episode.Episode`."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium
+import numpy as np
+
+from d2a_bench.camera import project
+from d2a_bench.episode import Episode, ObjectInfo
+from d2a_bench.errors import InvalidArgumentError
+from d2a_bench.experts import PickPlaceExpert
+from d2a_bench.prompt import pixel_prompt
+from d2a_bench.sim.layout import PlacedObject
+from d2a_bench.sim.objects import SHAPE_NOUNS
+from d2a_bench.trajectory import trajectory_from_masks
+from d2a_bench.versions import versions
+
+
+def _object_info(o: PlacedObject) -> ObjectInfo:
+    return ObjectInfo(o.shape, SHAPE_NOUNS[o.shape], o.colour, o.rgba, o.size_m)
+
+
+def check_seed(seed: Any) -> int:
+    """A seed must be a non-negative integer (numpy's generators need one)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise InvalidArgumentError(f"a seed is a non-negative integer, got {seed!r}")
+    return int(seed)
+
+
+def record_episode(env: gymnasium.Env, seed: int, expert: PickPlaceExpert | None = None) -> Episode:
+    """Resets ``env`` with ``seed``, lets the expert act N-1 times, and records it all.
+
+    Args:
+        env: A d2a-bench pick-and-place env (wrapped or not).
+        seed: Scene seed; ``reset(seed=seed)`` alone determines the scene.
+        expert: Reused across calls to save its set-up; made when None.
+    """
+    seed = check_seed(seed)
+    base = env.unwrapped
+    expert = expert or PickPlaceExpert(base)
+    cfg = base.config
+    obs, info = env.reset(seed=seed)
+    expert.reset()
+    layout = base.layout
+    obj_geoms = np.asarray(base.ids.slot_geoms[0])
+
+    frames = [obs]
+    infos = [info]
+    masks = [np.isin(base.object_geom_ids(), obj_geoms)]
+    gripper = [0.0]
+    actions = []
+    phases = []
+    for _ in range(cfg.episode.frames - 1):
+        phases.append(expert.phase)
+        action = expert.act()
+        obs, _, terminated, _, info = env.step(action)
+        actions.append(action)
+        frames.append(obs)
+        infos.append(info)
+        masks.append(np.isin(base.object_geom_ids(), obj_geoms))
+        gripper.append(float(action[7]))
+        if terminated:  # diverged: the rest of the episode repeats the last good frame
+            break
+    n = cfg.episode.frames
+    while len(frames) < n:
+        frames.append(frames[-1])
+        infos.append(infos[-1])
+        masks.append(masks[-1])
+        gripper.append(gripper[-1])
+        actions.append(actions[-1])
+        phases.append(phases[-1])
+
+    pose = np.array([np.r_[i["object_pos_m"], i["object_quat_wxyz"]] for i in infos])
+    proj_px, proj_z = project(pose[:, :3], base.intrinsics, base.T_world_cam)
+    depth = np.stack([f["depth"] for f in frames])
+    mask = np.stack(masks)
+    traj = trajectory_from_masks(mask, depth, cfg.depth, proj_px, proj_z)
+    ee_px, _ = project(np.array([i["ee_pos_m"] for i in infos]), base.intrinsics, base.T_world_cam)
+    joints = np.stack([f["joints"] for f in frames])
+    prompt = pixel_prompt(
+        tuple(ee_px[0]),
+        tuple(traj.points[0, :2]),
+        tuple(traj.points[-1, :2]),
+        layout.object.colour,
+        SHAPE_NOUNS[layout.object.shape],
+    )
+    diverged = any(i["sim_diverged"] for i in infos)
+    return Episode(
+        env_id=cfg.env_id,
+        seed=seed,
+        success=bool(infos[-1]["success"]) and not diverged,
+        rgb=np.stack([f["rgb"] for f in frames]),
+        depth_m=depth,
+        mask=mask,
+        joints=joints[:, :7],
+        gripper=np.asarray(gripper),
+        gripper_opening_m=joints[:, 7],
+        actions=np.stack(actions).astype(np.float32),
+        phases=tuple(phases),
+        object_pose=pose,
+        trajectory=traj.points,
+        trajectory_visible=traj.visible,
+        ee_px=ee_px,
+        target_m=layout.target_xy_m,
+        prompt=prompt,
+        object=_object_info(layout.object),
+        distractors=tuple(_object_info(d) for d in layout.distractors),
+        intrinsics=base.intrinsics.matrix,
+        T_world_cam=base.T_world_cam,
+        fps=cfg.episode.fps,
+        depth_near_m=cfg.depth.near_m,
+        depth_far_m=cfg.depth.far_m,
+        sim_diverged=diverged,
+        versions=versions(),
+    )
