@@ -12,7 +12,7 @@ import os
 # MuJoCo picks its GL backend when first imported; headless EGL unless the user chose.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from d2a_bench.registration import get_env_config, known_env_ids, make_env, register_envs  # noqa: E402
+from d2a_bench.registration import get_env_config, known_env_ids, make_env, register_envs
 
 __version__ = "0.1.0"
 __all__ = ["__version__", "get_env_config", "known_env_ids", "make_env", "register_envs"]

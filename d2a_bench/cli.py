@@ -46,8 +46,10 @@ def _envs(args: argparse.Namespace) -> int:
 
     for env_id in known_env_ids():
         c = get_env_config(env_id)
-        print(f"{env_id}: {c.camera.width}x{c.camera.height}, {c.episode.frames} frames at "
-              f"{c.episode.fps:g} fps ({c.source})")
+        print(
+            f"{env_id}: {c.camera.width}x{c.camera.height}, {c.episode.frames} frames at "
+            f"{c.episode.fps:g} fps ({c.source})"
+        )
     return 0
 
 
@@ -87,7 +89,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"d2a-bench {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"d2a-bench {args.command}: interrupted; re-run the same command to resume", file=sys.stderr)
+        print(
+            f"d2a-bench {args.command}: interrupted; re-run the same command to resume",
+            file=sys.stderr,
+        )
         return 130
 
 

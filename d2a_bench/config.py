@@ -332,11 +332,15 @@ def parse_env_config(data: Any, source: str = "<memory>") -> EnvConfig:
         clearance_m=dis.number("clearance_m", positive=True),
         density_kg_m3=sc.number("density_kg_m3", positive=True),
     )
-    obj.close(), tgt.close()
+    obj.close()
+    tgt.close()
     if scene.distractors_max < scene.distractors_min:
         raise dis.fail("max", f"must be >= min ({scene.distractors_min}), got {scene.distractors_max}")
     if scene.distractors_max > 2:
-        raise dis.fail("max", f"must be at most 2 (the scene holds 2 distractor slots per shape), got {scene.distractors_max}")
+        raise dis.fail(
+            "max",
+            f"must be at most 2 (the scene holds 2 distractor slots per shape), got {scene.distractors_max}",
+        )
     dis.close()
     regions = {
         "object_region": (scene.object_region_x_m, scene.object_region_y_m),

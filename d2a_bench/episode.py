@@ -108,7 +108,10 @@ class Episode:
                 "depth_far_m": self.depth_far_m,
             },
             "ee_px": self.ee_px.tolist(),
-            "camera": {"intrinsics": self.intrinsics.tolist(), "T_world_cam": self.T_world_cam.tolist()},
+            "camera": {
+                "intrinsics": self.intrinsics.tolist(),
+                "T_world_cam": self.T_world_cam.tolist(),
+            },
             "versions": self.versions,
         }
 
@@ -121,7 +124,13 @@ TRAJECTORY_CONVENTIONS = (
 
 
 def _object_dict(o: ObjectInfo) -> dict[str, Any]:
-    return {"shape": o.shape, "noun": o.noun, "colour": o.colour, "rgba": list(o.rgba), "size_m": list(o.size_m)}
+    return {
+        "shape": o.shape,
+        "noun": o.noun,
+        "colour": o.colour,
+        "rgba": list(o.rgba),
+        "size_m": list(o.size_m),
+    }
 
 
 def object_info_from_dict(d: dict[str, Any]) -> ObjectInfo:

@@ -15,14 +15,16 @@ from d2a_bench.errors import DatasetError
 _SCALE = 2
 
 
-def draw_trajectory(frame: NDArray[np.uint8], traj_px: NDArray[np.float64], upto: int | None = None) -> Image.Image:
+def draw_trajectory(
+    frame: NDArray[np.uint8], traj_px: NDArray[np.float64], upto: int | None = None
+) -> Image.Image:
     """The frame enlarged, with the object's path drawn.
 
     The path travelled up to frame ``upto`` is white, the start red and the
     final destination green.
     """
     h, w = frame.shape[:2]
-    img = Image.fromarray(frame).resize((w * _SCALE, h * _SCALE), Image.NEAREST)
+    img = Image.fromarray(frame).resize((w * _SCALE, h * _SCALE), Image.Resampling.NEAREST)
     draw = ImageDraw.Draw(img)
     pts = [(float(x) * _SCALE, float(y) * _SCALE) for x, y in traj_px]
     travelled = pts[: upto if upto else None]
@@ -55,8 +57,10 @@ def write_preview(root: Path, out: Path, n_episodes: int = 4) -> tuple[Path, Pat
     gif = out / "episodes.gif"
     frames = []
     for i in range(max(ep.n_frames for ep in episodes)):
-        tiles = [np.asarray(draw_trajectory(ep.rgb[min(i, ep.n_frames - 1)], ep.trajectory[:, :2], i + 1))
-                 for ep in episodes]
+        tiles = [
+            np.asarray(draw_trajectory(ep.rgb[min(i, ep.n_frames - 1)], ep.trajectory[:, :2], i + 1))
+            for ep in episodes
+        ]
         frames.append(Image.fromarray(np.concatenate(tiles, axis=1)))
     fps = episodes[0].fps
     frames[0].save(gif, save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0)

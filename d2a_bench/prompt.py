@@ -9,7 +9,7 @@ PROMPT_TEMPLATE = (
 
 
 def _px(v: float) -> int:
-    return int(round(v))
+    return round(v)
 
 
 def pixel_prompt(

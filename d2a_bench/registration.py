@@ -6,6 +6,7 @@ Adding an env variant means adding a YAML file; nothing here changes.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import gymnasium
 
@@ -70,7 +71,7 @@ def get_env_config(env_id: str) -> EnvConfig:
         ) from None
 
 
-def make_env(env_id: str, **kwargs: object) -> gymnasium.Env:
+def make_env(env_id: str, **kwargs: Any) -> gymnasium.Env:
     """``gymnasium.make`` for a d2a-bench id, with a clear error for unknown ids."""
     get_env_config(env_id)
     return gymnasium.make(env_id, **kwargs)

@@ -8,6 +8,7 @@ import gymnasium
 import numpy as np
 
 from d2a_bench.camera import project
+from d2a_bench.envs.pick_place import unwrap
 from d2a_bench.episode import Episode, ObjectInfo
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.experts import PickPlaceExpert
@@ -38,7 +39,7 @@ def record_episode(env: gymnasium.Env, seed: int, expert: PickPlaceExpert | None
         expert: Reused across calls to save its set-up; made when None.
     """
     seed = check_seed(seed)
-    base = env.unwrapped
+    base = unwrap(env)
     expert = expert or PickPlaceExpert(base)
     cfg = base.config
     obs, info = env.reset(seed=seed)

@@ -5,7 +5,16 @@ from __future__ import annotations
 import platform
 from importlib import metadata
 
-_PACKAGES = ("d2a-bench", "mujoco", "mink", "gymnasium", "gymnasium-robotics", "numpy", "daqp", "av")
+_PACKAGES = (
+    "d2a-bench",
+    "mujoco",
+    "mink",
+    "gymnasium",
+    "gymnasium-robotics",
+    "numpy",
+    "daqp",
+    "av",
+)
 
 
 def versions() -> dict[str, str]:

@@ -25,7 +25,7 @@ def write_mp4(path: Path, frames: NDArray[np.uint8], fps: float, crf: int = 16) 
 
     All N frames are stored (no frame dropping), so decoding returns N frames.
     """
-    n, h, w, _ = frames.shape
+    _n, h, w, _ = frames.shape
     if h % 2 or w % 2:
         raise DatasetError(f"H.264 with yuv420p needs even frame sizes, got {w}x{h}")
     with av.open(str(path), mode="w") as container:
@@ -33,7 +33,9 @@ def write_mp4(path: Path, frames: NDArray[np.uint8], fps: float, crf: int = 16) 
         stream.width, stream.height, stream.pix_fmt = w, h, "yuv420p"
         stream.options = {"crf": str(crf), "preset": "medium"}
         for frame in frames:
-            for packet in stream.encode(av.VideoFrame.from_ndarray(np.ascontiguousarray(frame), format="rgb24")):
+            for packet in stream.encode(
+                av.VideoFrame.from_ndarray(np.ascontiguousarray(frame), format="rgb24")
+            ):
                 container.mux(packet)
         for packet in stream.encode():
             container.mux(packet)
@@ -77,7 +79,7 @@ def write_masks(path: Path, masks: NDArray[np.bool_]) -> None:
 
 
 def read_masks(path: Path) -> NDArray[np.bool_]:
-    bits = _read_npz(path, "bits")
+    bits = np.asarray(_read_npz(path, "bits"), np.uint8)
     shape = tuple(int(v) for v in _read_npz(path, "shape"))
     return np.unpackbits(bits, axis=-1, count=shape[-1]).astype(bool).reshape(shape)
 

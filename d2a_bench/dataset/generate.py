@@ -89,8 +89,14 @@ def generate_dataset(
     prepare_root(out, config, seed)
     summaries = _existing(out)
     todo = [i for i in range(episodes) if i not in summaries]
-    bar = tqdm(total=episodes, initial=episodes - len(todo), desc=f"generate {env_id}", unit="ep",
-               disable=not progress, dynamic_ncols=True)
+    bar = tqdm(
+        total=episodes,
+        initial=episodes - len(todo),
+        desc=f"generate {env_id}",
+        unit="ep",
+        disable=not progress,
+        dynamic_ncols=True,
+    )
     try:
         if todo and workers == 1:
             _init_worker(env_id, str(out), seed)

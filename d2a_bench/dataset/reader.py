@@ -87,9 +87,7 @@ def read_episode(folder: Path) -> Episode:
 def episode_folders(root: Path, include_failed: bool = False) -> list[Path]:
     """The episode folders listed in the manifest (training episodes only by default)."""
     manifest = read_manifest(root)
-    return [
-        root / e["path"] for e in manifest["episodes"] if e["success"] or include_failed
-    ]
+    return [root / e["path"] for e in manifest["episodes"] if e["success"] or include_failed]
 
 
 def iter_episodes(root: Path, include_failed: bool = False) -> Iterator[Episode]:

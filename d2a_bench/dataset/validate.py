@@ -66,7 +66,11 @@ def validate_dataset(root: Path, progress: bool = True) -> ValidationReport:
     """
     manifest = read_manifest(root)
     cfg = manifest["env_config"]
-    frames, width, height = cfg["episode"]["frames"], cfg["camera"]["width"], cfg["camera"]["height"]
+    frames, width, height = (
+        cfg["episode"]["frames"],
+        cfg["camera"]["width"],
+        cfg["camera"]["height"],
+    )
     problems: list[str] = []
     entries = manifest["episodes"]
     listed = {e["path"] for e in entries}
@@ -77,8 +81,10 @@ def validate_dataset(root: Path, progress: bool = True) -> ValidationReport:
     if metadata is None:
         problems.append(f"{root / L.METADATA_FILE}: missing")
     elif len(metadata) != sum(e["success"] for e in entries):
-        problems.append(f"{root / L.METADATA_FILE}: lists {len(metadata)} videos, manifest has "
-                        f"{sum(e['success'] for e in entries)} successful episodes")
+        problems.append(
+            f"{root / L.METADATA_FILE}: lists {len(metadata)} videos, manifest has "
+            f"{sum(e['success'] for e in entries)} successful episodes"
+        )
     for entry in tqdm(entries, desc="validate", unit="ep", disable=not progress):
         problems.extend(_check_episode(root, entry, frames, width, height))
     return ValidationReport(len(entries), tuple(problems))

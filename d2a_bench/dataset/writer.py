@@ -81,7 +81,13 @@ def identity(config: EnvConfig, base_seed: int) -> dict[str, Any]:
     """What makes two runs the same dataset (the YAML's location does not)."""
     env_config = config.to_dict()
     env_config.pop("source")
-    return {"schema": L.SCHEMA, "env_id": config.env_id, "base_seed": base_seed, "env_config": env_config}
+    ident = {
+        "schema": L.SCHEMA,
+        "env_id": config.env_id,
+        "base_seed": base_seed,
+        "env_config": env_config,
+    }
+    return json.loads(json.dumps(ident))  # tuples become lists, as they are on disk
 
 
 def prepare_root(root: Path, config: EnvConfig, base_seed: int) -> None:
@@ -108,9 +114,10 @@ def prepare_root(root: Path, config: EnvConfig, base_seed: int) -> None:
             raise DatasetError(f"{ident} is unreadable ({exc}); choose another --out folder") from exc
         for key in ("schema", "env_id", "base_seed", "env_config"):
             if found.get(key) != wanted[key]:
+                shown = "" if key == "env_config" else f" ({found.get(key)!r} there, {wanted[key]!r} asked)"
                 raise DatasetError(
-                    f"{root} holds a dataset with another {key} ({found.get(key)!r:.80} here, "
-                    f"{wanted[key]!r:.80} asked); use a new --out folder to generate this one"
+                    f"{root} holds a dataset with another {key}{shown}; "
+                    "use a new --out folder to generate this one"
                 )
     else:
         try:
@@ -125,7 +132,11 @@ def prepare_root(root: Path, config: EnvConfig, base_seed: int) -> None:
 
 
 def write_index(
-    root: Path, config: EnvConfig, base_seed: int, summaries: list[EpisodeSummary], versions: dict[str, str]
+    root: Path,
+    config: EnvConfig,
+    base_seed: int,
+    summaries: list[EpisodeSummary],
+    versions: dict[str, str],
 ) -> dict[str, Any]:
     """Writes ``manifest.json``, ``metadata.json`` and ``card.md`` from the summaries."""
     summaries = sorted(summaries, key=lambda s: s.index)
@@ -142,7 +153,11 @@ def write_index(
     write_json(root / L.MANIFEST_FILE, manifest)
     write_json(
         root / L.METADATA_FILE,
-        [{"file_path": f"{s.path}/rgb.mp4", "text": s.prompt, "type": "video"} for s in summaries if s.success],
+        [
+            {"file_path": f"{s.path}/rgb.mp4", "text": s.prompt, "type": "video"}
+            for s in summaries
+            if s.success
+        ],
     )
     (root / L.CARD_FILE).write_text(_card(manifest, config))
     return manifest
@@ -159,8 +174,8 @@ def _card(manifest: dict[str, Any], config: EnvConfig) -> str:
         f"the {manifest['n_failed']} failed episodes are under `failed/` and not in metadata.json",
         f"- frames: {ep.frames} at {ep.fps:g} fps, {cam.width}x{cam.height} px, "
         f"arm geometry `{config.render.arm_geometry}`",
-        f"- relative depth: d = (z - {config.depth.near_m}) / ({config.depth.far_m} - {config.depth.near_m}), "
-        "clipped to [0, 1], 0 = nearest",
+        f"- relative depth: d = (z - near) / (far - near) with near = {config.depth.near_m} m, "
+        f"far = {config.depth.far_m} m, clipped to [0, 1], 0 = nearest",
         f"- env config: {config.source}",
         "",
         "## Versions",

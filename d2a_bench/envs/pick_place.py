@@ -35,7 +35,7 @@ from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.paths import assets_dir
 from d2a_bench.sim import objects
 from d2a_bench.sim.layout import Layout, PlacedObject, sample_layout
-from d2a_bench.sim.render import CameraRenderer
+from d2a_bench.sim.render import CameraRenderer, far_clip_m
 from d2a_bench.sim.scene import (
     FINGER_OPEN_M,
     HOME_ARM_QPOS,
@@ -62,7 +62,11 @@ class PickPlaceEnv(MujocoEnv):
         render_mode: ``rgb_array``, ``depth_array``, ``rgbd_tuple`` or None.
     """
 
-    metadata = {"render_modes": ["rgb_array", "depth_array", "rgbd_tuple"], "render_fps": 8}
+    # gymnasium reads render modes from the class before constructing it.
+    metadata: dict[str, Any] = {  # noqa: RUF012
+        "render_modes": ["rgb_array", "depth_array", "rgbd_tuple"],
+        "render_fps": 8,  # per instance: from the env YAML's fps
+    }
 
     def __init__(self, config: EnvConfig | str | Path, render_mode: str | None = None) -> None:
         if not isinstance(config, EnvConfig):
@@ -95,9 +99,13 @@ class PickPlaceEnv(MujocoEnv):
         self.observation_space = spaces.Dict(
             {
                 "rgb": observation_space["rgb"],
-                "depth": observation_space["depth"],
+                # Pixels that see no geometry get the far clipping distance.
+                "depth": spaces.Box(0.0, far_clip_m(self.model), (h, w), np.float32),
                 "joints": spaces.Box(
-                    np.r_[self._arm_low, 0.0], np.r_[self._arm_high, 2 * FINGER_OPEN_M], (8,), np.float64
+                    np.r_[self._arm_low, 0.0],
+                    np.r_[self._arm_high, 2 * FINGER_OPEN_M],
+                    (8,),
+                    np.float64,
                 ),
             }
         )
@@ -119,14 +127,15 @@ class PickPlaceEnv(MujocoEnv):
     def _set_action_space(self) -> spaces.Box:
         # 7 joint targets + 1 gripper command, not the model's 9 actuators.
         self._arm_low, self._arm_high = self._ids.arm_range[:, 0], self._ids.arm_range[:, 1]
-        self.action_space = spaces.Box(
-            np.r_[self._arm_low, 0.0].astype(np.float32),
-            np.r_[self._arm_high, 1.0].astype(np.float32),
-            dtype=np.float32,
-        )
-        return self.action_space
+        self._action_low = np.r_[self._arm_low, 0.0]
+        self._action_high = np.r_[self._arm_high, 1.0]
+        box = spaces.Box(self._action_low.astype(np.float32), self._action_high.astype(np.float32))
+        self.action_space = box
+        return box
 
-    def reset_model(self) -> dict[str, NDArray[Any]]:
+    # MujocoEnv annotates observations as arrays; this env's are a Dict, which
+    # gymnasium.Env allows.
+    def reset_model(self) -> dict[str, NDArray[Any]]:  # type: ignore[override]
         layout = sample_layout(self.config.scene, self.np_random)
         self._apply_layout(layout)
         self._target_cmd = np.r_[HOME_ARM_QPOS, 0.0]
@@ -137,13 +146,16 @@ class PickPlaceEnv(MujocoEnv):
         self._max_lift_m = 0.0
         return self._get_obs()
 
-    def step(self, action: NDArray[Any]) -> tuple[dict[str, NDArray[Any]], float, bool, bool, dict[str, Any]]:
+    def step(  # type: ignore[override]
+        self, action: NDArray[Any]
+    ) -> tuple[dict[str, NDArray[Any]], float, bool, bool, dict[str, Any]]:
         action = np.asarray(action, dtype=np.float64)
         if action.shape != (8,) or not np.all(np.isfinite(action)):
             raise InvalidArgumentError(
-                f"an action is 8 finite numbers (7 joint targets [rad], gripper in [0, 1]); got shape {action.shape}"
+                "an action is 8 finite numbers (7 joint targets [rad], gripper in [0, 1]); "
+                f"got shape {action.shape}"
             )
-        target = np.clip(action, self.action_space.low, self.action_space.high)
+        target = np.clip(action, self._action_low, self._action_high)
         before = mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_INTEGRATION)
         saved = np.empty(before)
         mujoco.mj_getState(self.model, self.data, saved, mujoco.mjtState.mjSTATE_INTEGRATION)
@@ -157,7 +169,8 @@ class PickPlaceEnv(MujocoEnv):
         self._target_cmd = target
 
         diverged = any(
-            self.data.warning[w].number > n for w, n in zip(_DIVERGENCE_WARNINGS, warnings_before)
+            self.data.warning[w].number > n
+            for w, n in zip(_DIVERGENCE_WARNINGS, warnings_before, strict=False)
         ) or not np.all(np.isfinite(self.data.qpos))
         if diverged:
             # MuJoCo resets a diverged simulation; show the last good state instead.
@@ -233,7 +246,7 @@ class PickPlaceEnv(MujocoEnv):
         ids, model = self._ids, self.model
         placed: list[PlacedObject | None] = [layout.object, *layout.distractors]
         placed += [None] * (len(ids.slot_bodies) - len(placed))
-        for body, geoms, obj in zip(ids.slot_bodies, ids.slot_geoms, placed):
+        for body, geoms, obj in zip(ids.slot_bodies, ids.slot_geoms, placed, strict=False):
             geometry = obj.geometry if obj is not None else None
             rgba = obj.rgba if obj is not None else (0.0, 0.0, 0.0, 0.0)
             objects.apply_geometry(model, body, list(geoms), geometry, rgba, self.config.scene.density_kg_m3)
@@ -244,14 +257,19 @@ class PickPlaceEnv(MujocoEnv):
         mujoco.mj_resetData(model, self.data)
         self.data.qpos[ids.arm_qpos] = HOME_ARM_QPOS
         self.data.qpos[ids.finger_qpos] = FINGER_OPEN_M
-        for k, (adr, obj) in enumerate(zip(ids.slot_qpos, placed)):
+        for k, (adr, obj) in enumerate(zip(ids.slot_qpos, placed, strict=False)):
             if obj is None:
                 self.data.qpos[adr : adr + 3] = parked_position(k)
                 self.data.qpos[adr + 3 : adr + 7] = (1.0, 0.0, 0.0, 0.0)
             else:
                 h = obj.geometry.half_height_m
                 self.data.qpos[adr : adr + 3] = (*obj.xy_m, h)
-                self.data.qpos[adr + 3 : adr + 7] = (np.cos(obj.yaw_rad / 2), 0.0, 0.0, np.sin(obj.yaw_rad / 2))
+                self.data.qpos[adr + 3 : adr + 7] = (
+                    np.cos(obj.yaw_rad / 2),
+                    0.0,
+                    0.0,
+                    np.sin(obj.yaw_rad / 2),
+                )
 
     def _set_ctrl(self, cmd: NDArray[np.float64]) -> None:
         self.data.ctrl[self._ids.arm_actuators] = cmd[:7]
@@ -304,3 +322,15 @@ class PickPlaceEnv(MujocoEnv):
                 "place": -float(np.linalg.norm(pos[:2] - target[:2])),
             },
         }
+
+
+def unwrap(env: Any) -> PickPlaceEnv:
+    """The ``PickPlaceEnv`` inside gymnasium wrappers.
+
+    Raises:
+        InvalidArgumentError: if ``env`` is not a d2a-bench pick-and-place env.
+    """
+    base = getattr(env, "unwrapped", env)
+    if not isinstance(base, PickPlaceEnv):
+        raise InvalidArgumentError(f"expected a d2a-bench pick-and-place env, got {type(base).__name__}")
+    return base

@@ -79,7 +79,7 @@ def phase_schedule(transitions: int) -> tuple[str, ...]:
     order = sorted(range(len(raw)), key=lambda i: raw[i] - math.floor(raw[i]), reverse=True)
     for i in order[: transitions - sum(counts)]:
         counts[i] += 1
-    return tuple(p for p, c in zip(PHASES, counts) for _ in range(c))
+    return tuple(p for p, c in zip(PHASES, counts, strict=False) for _ in range(c))
 
 
 def _min_jerk(s: float) -> float:
@@ -118,12 +118,9 @@ class PickPlaceExpert:
     """
 
     def __init__(self, env: object, config: ExpertConfig | None = None) -> None:
-        from d2a_bench.envs.pick_place import PickPlaceEnv
+        from d2a_bench.envs.pick_place import unwrap
 
-        env = getattr(env, "unwrapped", env)
-        if not isinstance(env, PickPlaceEnv):
-            raise InvalidArgumentError(f"PickPlaceExpert drives a PickPlaceEnv, got {type(env).__name__}")
-        self.env = env
+        self.env = env = unwrap(env)
         self.config = config or ExpertConfig()
         model = env.model
         self._configuration = mink.Configuration(model)
@@ -200,7 +197,12 @@ class PickPlaceExpert:
         conf = self._configuration
         for _ in range(self.config.ik_iterations):
             velocity = mink.solve_ik(
-                conf, [self._frame_task, self._posture], dt, self.config.solver, damping=1e-3, limits=self._limits
+                conf,
+                [self._frame_task, self._posture],
+                dt,
+                self.config.solver,
+                damping=1e-3,
+                limits=self._limits,
             )
             conf.integrate_inplace(velocity, dt)
         gripper = 1.0 if self.schedule[index] in _GRIPPER_CLOSED_IN else 0.0

@@ -10,6 +10,7 @@ primitive geoms in the body frame; the body origin is the object's centre.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -125,7 +126,12 @@ def block(half_width_m: float, half_length_m: float, half_height_m: float) -> Sh
     )
 
 
-SHAPE_BUILDERS = {"cube": cube, "can": can, "cup": cup, "block": block}
+SHAPE_BUILDERS: dict[str, Callable[..., ShapeGeometry]] = {
+    "cube": cube,
+    "can": can,
+    "cup": cup,
+    "block": block,
+}
 """Shape name to builder; the builders' parameters follow the YAML's size keys."""
 
 SHAPE_NOUNS = {"cube": "cube", "can": "can", "cup": "cup", "block": "block"}

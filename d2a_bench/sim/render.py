@@ -12,11 +12,18 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-from numpy.typing import NDArray  # noqa: E402
+import contextlib
 
-from d2a_bench.sim.objects import VISIBLE_GROUP  # noqa: E402
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from d2a_bench.sim.objects import VISIBLE_GROUP
+
+
+def far_clip_m(model: mujoco.MjModel) -> float:
+    """Depth [m] of pixels that see no geometry (MuJoCo's far clipping plane)."""
+    return float(np.float32(model.vis.map.zfar * model.stat.extent))
 
 
 class CameraRenderer:
@@ -65,7 +72,13 @@ class CameraRenderer:
     def _render(self, data: mujoco.MjData, segment: bool) -> mujoco.MjrContext:
         con = self._ensure_context()
         mujoco.mjv_updateScene(
-            self._model, data, self._option, None, self._camera, mujoco.mjtCatBit.mjCAT_ALL, self._scene
+            self._model,
+            data,
+            self._option,
+            None,
+            self._camera,
+            mujoco.mjtCatBit.mjCAT_ALL,
+            self._scene,
         )
         self._scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
         self._scene.flags[mujoco.mjtRndFlag.mjRND_SEGMENT] = segment
@@ -107,7 +120,8 @@ class CameraRenderer:
         c = -(zfar + znear) / (zfar - znear)
         d = -(np.float32(2) * zfar * znear) / (zfar - znear)
         c, d = np.float32(-0.5) * c - np.float32(0.5), np.float32(-0.5) * d
-        return (float(d) / (zbuf.astype(np.float64) + float(c))).astype(np.float32)
+        depth = float(d) / (zbuf.astype(np.float64) + float(c))
+        return np.minimum(depth, far_clip_m(self._model)).astype(np.float32)
 
     def close(self) -> None:
         """Frees the GL resources; the renderer can be used again afterwards."""
@@ -118,7 +132,5 @@ class CameraRenderer:
         self._con, self._gl = None, None
 
     def __del__(self) -> None:
-        try:
+        with contextlib.suppress(Exception):
             self.close()
-        except Exception:
-            pass

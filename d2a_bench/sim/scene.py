@@ -201,7 +201,10 @@ def resolve_ids(model: mujoco.MjModel) -> SceneIds:
         finger_qpos=np.array([jnt(n).qposadr[0] for n in FINGER_JOINTS]),
         arm_actuators=np.array([model.actuator(f"panda0_joint{i}").id for i in range(1, 8)]),
         finger_actuators=np.array(
-            [model.actuator("r_gripper_finger_joint").id, model.actuator("l_gripper_finger_joint").id]
+            [
+                model.actuator("r_gripper_finger_joint").id,
+                model.actuator("l_gripper_finger_joint").id,
+            ]
         ),
         ee_site=model.site(EE_SITE).id,
         camera=model.camera(CAMERA).id,

@@ -1,0 +1,89 @@
+"""Env YAML files: every key is checked, and errors name the key."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import pytest
+import yaml
+
+from d2a_bench.config import load_env_config, parse_env_config
+from d2a_bench.errors import ConfigError
+from d2a_bench.paths import envs_dir
+
+BASE = yaml.safe_load((envs_dir() / "D2A-PickPlace-v0.yaml").read_text())
+
+
+def _with(path: str, value: object) -> dict:
+    data = copy.deepcopy(BASE)
+    node = data
+    keys = path.split(".")
+    for key in keys[:-1]:
+        node = node[key]
+    if value is KeyError:
+        del node[keys[-1]]
+    else:
+        node[keys[-1]] = value
+    return data
+
+
+def test_shipped_files_parse():
+    """Every shipped env YAML file parses into a config with its id."""
+    for path in envs_dir().glob("*.yaml"):
+        cfg = load_env_config(path)
+        assert cfg.env_id == path.stem
+        assert cfg.episode.frames >= 10
+
+
+def test_default_env_matches_design():
+    """The default env records 49 frames at 8 fps and 128x128, as DESIGN.md says."""
+    cfg = parse_env_config(BASE)
+    assert (cfg.episode.frames, cfg.episode.fps) == (49, 8)
+    assert (cfg.camera.width, cfg.camera.height) == (128, 128)
+
+
+@pytest.mark.parametrize(
+    ("path", "value", "key"),
+    [
+        ("episode.frames", KeyError, "episode.frames"),
+        ("episode.frames", 4, "episode.frames"),
+        ("episode.fps", "fast", "episode.fps"),
+        ("episode.speed", 3, "episode.speed"),
+        ("camera.width", 12.5, "camera.width"),
+        ("camera.pos_m", [1, 2], "camera.pos_m"),
+        ("depth.far_m", 0.1, "depth.far_m"),
+        ("render.arm_geometry", "wireframe", "render.arm_geometry"),
+        ("render.show_target", "yes", "render.show_target"),
+        ("scene.object_region.x_m", [0.9, 0.3], "scene.object_region.x_m"),
+        ("scene.target_region.x_m", [0.4, 2.5], "scene.target_region"),
+        ("scene.distractors.max", 3, "scene.distractors.max"),
+        ("scene.shapes.pyramid", {"half_size_m": [0.02, 0.03]}, "scene.shapes.pyramid"),
+        ("scene.shapes.cube.half_size_m", [-0.01, 0.02], "scene.shapes.cube.half_size_m"),
+        ("scene.colours.red", [2.0, 0, 0], "scene.colours.red"),
+        ("success.position_tolerance_m", -0.04, "success.position_tolerance_m"),
+        ("task", "stack", None),
+    ],
+)
+def test_bad_values_name_the_key(path, value, key):
+    """A missing, unknown, mistyped or inconsistent value raises ConfigError naming its key."""
+    data = _with(path, value)
+    if key is None:  # tasks are checked at registration (see test_registration)
+        assert parse_env_config(data).task == "stack"
+        return
+    with pytest.raises(ConfigError, match=f"'{key}"):
+        parse_env_config(data, "test.yaml")
+
+
+def test_malformed_yaml_names_the_file(tmp_path: Path):
+    """A file that is not YAML gets an error naming the file."""
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("id: [unclosed\n")
+    with pytest.raises(ConfigError, match=r"bad\.yaml: not valid YAML"):
+        load_env_config(bad)
+
+
+def test_top_level_must_be_mapping():
+    """A YAML list instead of a mapping is rejected."""
+    with pytest.raises(ConfigError, match="must be a mapping"):
+        parse_env_config([1, 2, 3])

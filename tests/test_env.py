@@ -1,0 +1,192 @@
+"""The pick-and-place env, checked for every registered id."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+from conftest import DEFAULT_ENV, ENV_IDS
+from gymnasium.utils.env_checker import check_env
+
+from d2a_bench import get_env_config
+from d2a_bench.envs.pick_place import PickPlaceEnv
+from d2a_bench.errors import InvalidArgumentError
+
+
+def _rollout(env, seed: int, actions: np.ndarray) -> list[dict]:
+    obs, _ = env.reset(seed=seed)
+    frames = [obs]
+    for a in actions:
+        obs, *_ = env.step(a)
+        frames.append(obs)
+    return frames
+
+
+def _some_actions(env, n: int, seed: int = 0) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    base = env.unwrapped
+    home = base._target_cmd
+    steps = rng.normal(0, 0.05, (n, 8)).cumsum(axis=0)
+    actions = home + steps
+    actions[:, 7] = rng.uniform(0, 1, n)
+    return np.clip(actions, base.action_space.low, base.action_space.high).astype(np.float32)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_passes_gymnasium_env_checker(make, env_id):
+    """gymnasium's check_env finds nothing wrong with the env."""
+    env = make(env_id, render_mode="rgb_array")
+    check_env(env.unwrapped, skip_render_check=False)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_spaces_and_observation(make, env_id):
+    """Observations hold RGB, metric depth and 8 joint values inside their spaces."""
+    env = make(env_id)
+    cfg = env.unwrapped.config
+    obs, info = env.reset(seed=3)
+    h, w = cfg.camera.height, cfg.camera.width
+    assert obs["rgb"].shape == (h, w, 3) and obs["rgb"].dtype == np.uint8
+    assert obs["depth"].shape == (h, w) and obs["depth"].dtype == np.float32
+    assert obs["joints"].shape == (8,)
+    assert env.observation_space.contains(obs)
+    assert env.action_space.shape == (8,)
+    # The table top is between the near and far planes of relative depth.
+    centre = obs["depth"][h // 2, w // 2]
+    assert cfg.depth.near_m < centre < cfg.depth.far_m
+    for key in (
+        "object_pos_m",
+        "object_px",
+        "object_rel_depth",
+        "target_pos_m",
+        "is_grasped",
+        "success",
+        "reward_terms",
+        "sim_diverged",
+    ):
+        assert key in info
+
+
+def test_render_modes_match_the_observation(make):
+    """render() returns the observation's images, for each render mode."""
+    for mode in ("rgb_array", "depth_array", "rgbd_tuple"):
+        env = make(DEFAULT_ENV, render_mode=mode)
+        obs, _ = env.reset(seed=5)
+        out = env.render()
+        if mode == "rgb_array":
+            np.testing.assert_array_equal(out, obs["rgb"])
+        elif mode == "depth_array":
+            np.testing.assert_array_equal(out, obs["depth"])
+        else:
+            np.testing.assert_array_equal(out[0], obs["rgb"])
+            np.testing.assert_array_equal(out[1], obs["depth"])
+        assert env.metadata["render_fps"] == 8
+
+
+def test_same_seed_same_episode(make):
+    """The same seed and actions give identical frames; the seed alone fixes the scene."""
+    env_a, env_b = make(), make()
+    env_b.reset(seed=999)  # a different history must not matter
+    actions = _some_actions(env_a, 6)
+    run_a = _rollout(env_a, 11, actions)
+    run_b = _rollout(env_b, 11, actions)
+    for fa, fb in zip(run_a, run_b, strict=False):
+        for key in fa:
+            np.testing.assert_array_equal(fa[key], fb[key])
+
+
+def test_seeds_randomise_the_scene(make):
+    """Different seeds give different objects, positions and first frames."""
+    env = make()
+    layouts, firsts = [], []
+    for seed in range(8):
+        obs, _ = env.reset(seed=seed)
+        layouts.append(env.unwrapped.layout)
+        firsts.append(obs["rgb"])
+    assert len({lay.object.xy_m for lay in layouts}) == 8
+    assert len({lay.object.shape for lay in layouts}) >= 3
+    assert len({len(lay.distractors) for lay in layouts}) >= 2
+    assert not np.array_equal(firsts[0], firsts[1])
+
+
+def test_distractors_do_not_overlap(make):
+    """No two objects' footprints overlap, and none sits on the target."""
+    env = make()
+    for seed in range(30):
+        env.reset(seed=seed)
+        lay = env.unwrapped.layout
+        objs = [lay.object, *lay.distractors]
+        for i, a in enumerate(objs):
+            for b in objs[i + 1 :]:
+                gap = np.hypot(*np.subtract(a.xy_m, b.xy_m))
+                assert gap >= a.geometry.footprint_radius_m + b.geometry.footprint_radius_m
+            if i:
+                assert np.hypot(*np.subtract(a.xy_m, lay.target_xy_m)) > a.geometry.footprint_radius_m
+
+
+def test_pickle_round_trip_continues_identically(make):
+    """A pickled env, restored, continues exactly like the original."""
+    env = make()
+    actions = _some_actions(env, 4, seed=2)
+    env.reset(seed=21)
+    env.step(actions[0])
+    clone = pickle.loads(pickle.dumps(env))
+    try:
+        for a in actions[1:]:
+            obs_a, r_a, *_ = env.step(a)
+            obs_b, r_b, *_ = clone.step(a)
+            for key in obs_a:
+                np.testing.assert_array_equal(obs_a[key], obs_b[key])
+            assert r_a == r_b
+    finally:
+        clone.close()
+
+
+def test_observations_do_not_share_memory(make):
+    """Arrays from consecutive steps are independent copies."""
+    env = make()
+    obs0, _ = env.reset(seed=4)
+    obs1, *_ = env.step(_some_actions(env, 1)[0])
+    for key in obs0:
+        assert not np.shares_memory(obs0[key], obs1[key])
+    saved = obs1["rgb"].copy()
+    env.step(_some_actions(env, 1, seed=9)[0])
+    np.testing.assert_array_equal(obs1["rgb"], saved)
+
+
+def test_time_limit_truncates_after_n_minus_1_steps(make):
+    """The registration truncates the episode after N-1 actions."""
+    env = make()
+    env.reset(seed=0)
+    hold = env.unwrapped._target_cmd.astype(np.float32)
+    truncated = [env.step(hold)[3] for _ in range(48)]
+    assert truncated[-1] and not any(truncated[:-1])
+
+
+def test_bad_action_is_rejected(make):
+    """An action of the wrong size or with NaNs gets a clear error."""
+    env = make()
+    env.reset(seed=0)
+    with pytest.raises(InvalidArgumentError, match="8 finite numbers"):
+        env.unwrapped.step(np.zeros(7))
+    with pytest.raises(InvalidArgumentError, match="8 finite numbers"):
+        env.unwrapped.step(np.full(8, np.nan))
+
+
+def test_diverged_simulation_ends_the_episode_without_nans(make):
+    """A blown-up simulation sets sim_diverged, terminates, and keeps observations finite."""
+    env = make()
+    env.reset(seed=0)
+    base = env.unwrapped
+    base.data.qvel[:] = 1e12  # make the next step diverge
+    obs, reward, terminated, _, info = base.step(base._target_cmd)
+    assert info["sim_diverged"] and terminated and reward == 0.0 and not info["success"]
+    assert np.isfinite(obs["depth"]).all() and np.isfinite(obs["joints"]).all()
+    assert np.isfinite(base.data.qpos).all()
+
+
+def test_invalid_render_mode_is_rejected():
+    """An unsupported render mode gets an error listing the supported ones."""
+    with pytest.raises(InvalidArgumentError, match="rgbd_tuple"):
+        PickPlaceEnv(get_env_config(DEFAULT_ENV), render_mode="ansi")

@@ -1,0 +1,77 @@
+"""The wheel carries assets/ and envs/, and an installed copy works without the source tree."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_wheel_installs_and_runs_outside_the_checkout(tmp_path: Path):
+    """A non-editable install from the wheel finds its data and makes the env."""
+    wheels = tmp_path / "wheels"
+    build = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "-q",
+            "-w",
+            str(wheels),
+            str(REPO),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert build.returncode == 0, build.stderr
+    (wheel,) = wheels.glob("d2a_bench-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    assert "d2a_bench/_data/envs/D2A-PickPlace-v0.yaml" in names
+    assert "d2a_bench/_data/assets/scenes/pick_place_scene.xml" in names
+    assert "d2a_bench/_data/assets/textures/table_wood.png" in names
+    assert not any("franka" in n for n in names), "the Panda model must come from gymnasium-robotics"
+
+    target = tmp_path / "site"
+    install = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--no-deps",
+            "-q",
+            "--target",
+            str(target),
+            str(wheel),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert install.returncode == 0, install.stderr
+    code = (
+        "import d2a_bench, gymnasium; from d2a_bench.paths import envs_dir; "
+        "print(d2a_bench.__file__); print(envs_dir()); "
+        "env = gymnasium.make('D2A-PickPlace-v0'); obs, _ = env.reset(seed=0); print(obs['rgb'].shape)"
+    )
+    env = {**os.environ, "PYTHONPATH": str(target)}
+    run = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+        env=env,
+    )
+    assert run.returncode == 0, run.stderr
+    module, envs, shape = run.stdout.split("\n")[:3]
+    assert module.startswith(str(target)) and envs.startswith(str(target))
+    assert shape == "(128, 128, 3)"
