@@ -28,7 +28,7 @@ depth:
   far_m: 1.8
 
 physics:
-  max_timestep_s: 0.002
+  max_timestep_s: 0.004
 
 scene:
   table: {half_size_m: [0.55, 0.55], centre_m: [0.45, 0.0]}

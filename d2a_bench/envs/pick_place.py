@@ -109,6 +109,15 @@ class PickPlaceEnv(MujocoEnv):
                 ),
             }
         )
+        bounds = np.linspace(0, self.frame_skip, min(_RAMP_CHUNKS, self.frame_skip) + 1).round()
+        self._ramp_steps = tuple(int(n) for n in np.diff(bounds))
+        # Lookup tables over geom ids for contact checks on every step.
+        self._is_object_geom = np.zeros(self.model.ngeom, bool)
+        self._is_object_geom[list(self._ids.slot_geoms[0])] = True
+        self._finger_side = np.zeros(self.model.ngeom, np.int8)  # 1 left, 2 right
+        self._finger_side[list(self._ids.finger_geoms_left)] = 1
+        self._finger_side[list(self._ids.finger_geoms_right)] = 2
+        self._object_half_height_m = 0.0
         self.intrinsics = intrinsics(cam)
         self.T_world_cam = T_world_cam(cam)
         self._renderer: CameraRenderer | None = None
@@ -162,10 +171,9 @@ class PickPlaceEnv(MujocoEnv):
         warnings_before = [self.data.warning[w].number for w in _DIVERGENCE_WARNINGS]
 
         start = self._target_cmd
-        bounds = np.linspace(0, self.frame_skip, _RAMP_CHUNKS + 1).round().astype(int)
-        for k in range(_RAMP_CHUNKS):
-            self._set_ctrl(start + (target - start) * ((k + 1) / _RAMP_CHUNKS))
-            mujoco.mj_step(self.model, self.data, nstep=int(bounds[k + 1] - bounds[k]))
+        for k, nstep in enumerate(self._ramp_steps):
+            self._set_ctrl(start + (target - start) * ((k + 1) / len(self._ramp_steps)))
+            mujoco.mj_step(self.model, self.data, nstep=nstep)
         self._target_cmd = target
 
         diverged = any(
@@ -243,6 +251,7 @@ class PickPlaceEnv(MujocoEnv):
 
     def _apply_layout(self, layout: Layout) -> None:
         self._layout = layout
+        self._object_half_height_m = layout.object.geometry.half_height_m
         ids, model = self._ids, self.model
         placed: list[PlacedObject | None] = [layout.object, *layout.distractors]
         placed += [None] * (len(ids.slot_bodies) - len(placed))
@@ -281,12 +290,11 @@ class PickPlaceEnv(MujocoEnv):
         if n == 0:
             return False, False
         pairs = self.data.contact.geom[:n]
-        obj_geoms = np.asarray(self._ids.slot_geoms[0])
-        left, right = self._ids.finger_geoms_left, self._ids.finger_geoms_right
-        touching = np.isin(pairs, obj_geoms)
-        other = np.where(touching[:, 0], pairs[:, 1], pairs[:, 0])
-        mask = touching.any(axis=1)
-        return bool(np.isin(other[mask], left).any()), bool(np.isin(other[mask], right).any())
+        first_is_obj = self._is_object_geom[pairs[:, 0]]
+        second_is_obj = self._is_object_geom[pairs[:, 1]]
+        other = np.where(first_is_obj, pairs[:, 1], pairs[:, 0])[first_is_obj | second_is_obj]
+        sides = self._finger_side[other]
+        return bool((sides == 1).any()), bool((sides == 2).any())
 
     def _info(self, *, sim_diverged: bool) -> dict[str, Any]:
         ids, d, cfg = self._ids, self.data, self.config
@@ -297,7 +305,7 @@ class PickPlaceEnv(MujocoEnv):
         target = np.array([*self.layout.target_xy_m, 0.0])
         xy_px, z_m = project(pos[None], self.intrinsics, self.T_world_cam)
         left, right = self._finger_contacts()
-        half_h = self.layout.object.geometry.half_height_m
+        half_h = self._object_half_height_m
         s = cfg.success
         placed = float(np.linalg.norm(pos[:2] - target[:2])) <= s.position_tolerance_m
         resting = pos[2] <= half_h + s.rest_height_tolerance_m and speed <= s.rest_speed_m_s

@@ -89,17 +89,23 @@ def can(radius_m: float, half_height_m: float) -> ShapeGeometry:
 
 
 def cup(radius_m: float, half_height_m: float, wall_m: float) -> ShapeGeometry:
-    """An open cup: a base disc and a ring of wall segments."""
+    """An open cup: a base disc and a ring of wall segments standing on it.
+
+    The walls start on top of the base, so only the base touches the table:
+    eight wall boxes on the table would add 32 contacts and double the cost of
+    the physics.
+    """
     r, h, w = radius_m, half_height_m, min(wall_m, radius_m / 2)
     ring = r - w / 2
     half_chord = ring * math.tan(math.pi / _CUP_WALLS) + w / 2
+    wall_half = h - w / 2
     prims = [Primitive(mujoco.mjtGeom.mjGEOM_CYLINDER, (r, w / 2, 0), (0, 0, -h + w / 2), _IDENTITY)]
     for k in range(_CUP_WALLS):
         angle = 2 * math.pi * k / _CUP_WALLS
         quat = (math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2))
-        pos = (ring * math.cos(angle), ring * math.sin(angle), 0.0)
-        prims.append(Primitive(mujoco.mjtGeom.mjGEOM_BOX, (w / 2, half_chord, h), pos, quat))
-    volume = math.pi * r * r * w + _CUP_WALLS * w * 2 * half_chord * 2 * h
+        pos = (ring * math.cos(angle), ring * math.sin(angle), w / 2)
+        prims.append(Primitive(mujoco.mjtGeom.mjGEOM_BOX, (w / 2, half_chord, wall_half), pos, quat))
+    volume = math.pi * r * r * w + _CUP_WALLS * w * 2 * half_chord * 2 * wall_half
     return ShapeGeometry(
         primitives=tuple(prims),
         half_height_m=h,

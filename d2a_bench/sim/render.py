@@ -21,6 +21,23 @@ from numpy.typing import NDArray
 from d2a_bench.sim.objects import VISIBLE_GROUP
 
 
+def _gl_context_class() -> type:
+    """The GL context class for ``MUJOCO_GL`` (EGL unless the user chose another).
+
+    ``mujoco.gl_context`` fixes its backend when mujoco is first imported; a
+    program that imported mujoco before d2a_bench (with ``MUJOCO_GL`` unset)
+    would get GLFW, which needs a display. EGL is therefore loaded directly.
+    """
+    if os.environ.get("MUJOCO_GL", "egl") == "egl":
+        os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+        from mujoco.egl import GLContext
+
+        return GLContext
+    from mujoco import gl_context
+
+    return gl_context.GLContext  # type: ignore[attr-defined,no-any-return]
+
+
 def far_clip_m(model: mujoco.MjModel) -> float:
     """Depth [m] of pixels that see no geometry (MuJoCo's far clipping plane)."""
     return float(np.float32(model.vis.map.zfar * model.stat.extent))
@@ -57,9 +74,7 @@ class CameraRenderer:
 
     def _ensure_context(self) -> mujoco.MjrContext:
         if self._con is None:
-            from mujoco import gl_context
-
-            gl = gl_context.GLContext(self._width, self._height)  # type: ignore[attr-defined]
+            gl = _gl_context_class()(self._width, self._height)
             gl.make_current()
             self._gl = gl
             self._con = mujoco.MjrContext(self._model, mujoco.mjtFontScale.mjFONTSCALE_100)
