@@ -86,22 +86,14 @@ def bench(env_id: str, episodes: int, repeats: int) -> dict:
 
     def run_physics() -> tuple[float, int]:
         # env.step without rendering: the physics and bookkeeping share.
-        total, n = 0.0, 0
         renderer = base._camera()
         original = renderer.rgbd
         blank = original(base.data)
         renderer.rgbd = lambda data: blank  # type: ignore[method-assign]
         try:
-            for seed, acts in zip(seeds, plans, strict=True):
-                env.reset(seed=seed)
-                t = time.perf_counter()
-                for a in acts:
-                    env.step(a)
-                total += time.perf_counter() - t
-                n += len(acts)
+            return run_env()
         finally:
             renderer.rgbd = original  # type: ignore[method-assign]
-        return total, n
 
     run_env(), run_bare()  # warm up both GL contexts
     results: dict[str, list[float]] = {"env": [], "bare": [], "physics": []}

@@ -160,3 +160,38 @@ def test_unfinished_dataset_says_how_to_resume(small_dataset, tmp_path):
     (root / L.MANIFEST_FILE).unlink()
     with pytest.raises(DatasetError, match="resume"):
         read_manifest(root)
+
+
+def test_a_killed_run_resumes_cleanly(tmp_path):
+    """SIGKILL in the middle of generate, then the same command: a complete, valid dataset."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    root = tmp_path / "ds"
+    cmd = [
+        sys.executable,
+        "-m",
+        "d2a_bench.cli",
+        "generate",
+        "--episodes",
+        "5",
+        "--seed",
+        "40",
+        "--out",
+        str(root),
+    ]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not list(root.glob("episode_*")):
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (root / L.MANIFEST_FILE).exists(), "the run finished before it was killed"
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    manifest = read_manifest(root)
+    assert [e["seed"] for e in manifest["episodes"]] == [40, 41, 42, 43, 44]
+    assert validate_dataset(root, progress=False).ok

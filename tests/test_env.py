@@ -190,3 +190,44 @@ def test_invalid_render_mode_is_rejected():
     """An unsupported render mode gets an error listing the supported ones."""
     with pytest.raises(InvalidArgumentError, match="rgbd_tuple"):
         PickPlaceEnv(get_env_config(DEFAULT_ENV), render_mode="ansi")
+
+
+def test_camera_sees_objects_and_target(make):
+    """The object, the distractors and the target project inside the image on every seed."""
+    env = make()
+    base = env.unwrapped
+    from d2a_bench.camera import project
+
+    w, h = base.config.camera.width, base.config.camera.height
+    for seed in range(20):
+        env.reset(seed=seed)
+        lay = base.layout
+        points = [(*o.xy_m, 0.0) for o in (lay.object, *lay.distractors)] + [(*lay.target_xy_m, 0.0)]
+        xy, z = project(np.array(points), base.intrinsics, base.T_world_cam)
+        assert np.all(z > 0)
+        assert np.all((xy[:, 0] > 2) & (xy[:, 0] < w - 2) & (xy[:, 1] > 2) & (xy[:, 1] < h - 2))
+
+
+def test_target_is_hidden_unless_the_yaml_shows_it():
+    """The target region is drawn only with render.show_target: true."""
+    import dataclasses
+
+    cfg = get_env_config(DEFAULT_ENV)
+    shown = dataclasses.replace(cfg, render=dataclasses.replace(cfg.render, show_target=True))
+    images = []
+    for config in (cfg, shown):
+        env = PickPlaceEnv(config)
+        obs, _ = env.reset(seed=0)
+        x, y = (int(v) for v in project_target(env))
+        images.append(obs["rgb"][y - 1 : y + 2, x - 1 : x + 2].astype(int))
+        seen = set(np.unique(env.object_geom_ids()).tolist())
+        assert (env.ids.target_geom in seen) == config.render.show_target
+        env.close()
+    assert np.abs(images[0] - images[1]).mean() > 10
+
+
+def project_target(env: PickPlaceEnv) -> np.ndarray:
+    from d2a_bench.camera import project
+
+    xy, _ = project(np.array([[*env.layout.target_xy_m, 0.0]]), env.intrinsics, env.T_world_cam)
+    return xy[0]
