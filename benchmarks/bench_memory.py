@@ -48,7 +48,10 @@ def main() -> None:
     print(f"\nMemory, {args.env}: {frames} frames recorded in one env, then 10 make/reset/close cycles")
     print("| after | RSS [MB] |")
     print("|---|---|")
-    for f, rss in [*samples[:: max(1, len(samples) // 5)], samples[-1]]:
+    shown = samples[:: max(1, len(samples) // 5)]
+    if shown[-1] != samples[-1]:
+        shown.append(samples[-1])
+    for f, rss in shown:
         print(f"| {f} frames | {rss:.0f} |")
     print(f"| 1st make/close cycle | {cycles[0]:.0f} |")
     print(f"| 10th make/close cycle | {cycles[-1]:.0f} |")

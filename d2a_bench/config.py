@@ -9,7 +9,6 @@ worker process halfway through a dataset.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,6 +16,7 @@ from typing import Any
 import yaml
 
 from d2a_bench.errors import ConfigError
+from d2a_bench.yaml_section import Section
 
 SHAPES = ("cube", "can", "cup", "block")
 """Object shapes the scene builder knows (see :mod:`d2a_bench.sim.objects`)."""
@@ -142,83 +142,8 @@ class EnvConfig:
         return asdict(self)
 
 
-class _Section:
-    """Reads one mapping of the YAML file, remembering where it is for errors."""
-
-    def __init__(self, data: Any, where: str, source: str) -> None:
-        if not isinstance(data, Mapping):
-            raise ConfigError(f"{source}: '{where}' must be a mapping, got {type(data).__name__}")
-        self._data = dict(data)
-        self._where = where
-        self._source = source
-        self._used: set[str] = set()
-
-    def _key(self, key: str) -> str:
-        return f"{self._where}.{key}" if self._where else key
-
-    def fail(self, key: str, message: str) -> ConfigError:
-        return ConfigError(f"{self._source}: key '{self._key(key)}' {message}")
-
-    def raw(self, key: str, default: Any = ...) -> Any:
-        self._used.add(key)
-        if key not in self._data:
-            if default is ...:
-                raise self.fail(key, "is missing")
-            return default
-        return self._data[key]
-
-    def section(self, key: str) -> _Section:
-        return _Section(self.raw(key), self._key(key), self._source)
-
-    def number(self, key: str, default: Any = ..., *, positive: bool = False) -> float:
-        value = self.raw(key, default)
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise self.fail(key, f"must be a finite number, got {value!r}")
-        if positive and value <= 0:
-            raise self.fail(key, f"must be positive, got {value!r}")
-        return float(value)
-
-    def integer(self, key: str, default: Any = ..., *, minimum: int = 0) -> int:
-        value = self.raw(key, default)
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise self.fail(key, f"must be an integer, got {value!r}")
-        if value < minimum:
-            raise self.fail(key, f"must be at least {minimum}, got {value}")
-        return value
-
-    def flag(self, key: str, default: Any = ...) -> bool:
-        value = self.raw(key, default)
-        if not isinstance(value, bool):
-            raise self.fail(key, f"must be true or false, got {value!r}")
-        return value
-
-    def text(self, key: str, default: Any = ..., *, choices: tuple[str, ...] = ()) -> str:
-        value = self.raw(key, default)
-        if not isinstance(value, str):
-            raise self.fail(key, f"must be a string, got {value!r}")
-        if choices and value not in choices:
-            raise self.fail(key, f"must be one of {', '.join(choices)}; got {value!r}")
-        return value
-
-    def vector(self, key: str, length: int) -> tuple[float, ...]:
-        value = self.raw(key)
-        ok = isinstance(value, (list, tuple)) and len(value) == length
-        if not ok or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
-            raise self.fail(key, f"must be a list of {length} numbers, got {value!r}")
-        return tuple(float(v) for v in value)
-
-    def range(self, key: str, *, positive: bool = False) -> Range:
-        low, high = self.vector(key, 2)
-        if low > high:
-            raise self.fail(key, f"must be [low, high] with low <= high, got [{low}, {high}]")
-        if positive and low <= 0:
-            raise self.fail(key, f"must be positive, got [{low}, {high}]")
-        return Range(low, high)
-
-    def close(self) -> None:
-        unknown = sorted(set(self._data) - self._used)
-        if unknown:
-            raise self.fail(unknown[0], "is not a known setting (misspelt?)")
+def _range(sec: Section, key: str, *, positive: bool = False) -> Range:
+    return Range(*sec.interval(key, positive=positive))
 
 
 # Size parameters of each shape, in the order sim.objects expects them.
@@ -230,25 +155,25 @@ _SHAPE_SIZE_KEYS = {
 }
 
 
-def _read_shapes(sec: _Section) -> tuple[ShapeConfig, ...]:
+def _read_shapes(sec: Section) -> tuple[ShapeConfig, ...]:
     shapes = []
-    names = list(sec._data)
+    names = sec.names()
     if not names:
         raise sec.fail("", "must list at least one shape")
     for name in names:
         if name not in SHAPES:
             raise sec.fail(name, f"is not a known shape; known shapes: {', '.join(SHAPES)}")
         shape = sec.section(name)
-        sizes = tuple(shape.range(k, positive=True) for k in _SHAPE_SIZE_KEYS[name])
+        sizes = tuple(_range(shape, k, positive=True) for k in _SHAPE_SIZE_KEYS[name])
         weight = shape.number("weight", 1.0, positive=True)
         shape.close()
         shapes.append(ShapeConfig(name, sizes, weight))
     return tuple(shapes)
 
 
-def _read_colours(sec: _Section) -> tuple[tuple[str, tuple[float, float, float]], ...]:
+def _read_colours(sec: Section) -> tuple[tuple[str, tuple[float, float, float]], ...]:
     colours = []
-    for name in list(sec._data):
+    for name in sec.names():
         rgb = sec.vector(name, 3)
         if not all(0.0 <= c <= 1.0 for c in rgb):
             raise sec.fail(name, f"must hold RGB values in [0, 1], got {list(rgb)}")
@@ -264,7 +189,7 @@ def parse_env_config(data: Any, source: str = "<memory>") -> EnvConfig:
     Raises:
         ConfigError: naming the file and the offending key.
     """
-    top = _Section(data, "", source)
+    top = Section(data, "", source)
     env_id = top.text("id")
     task = top.text("task", "pick_place")
     description = top.text("description", "")
@@ -301,7 +226,7 @@ def parse_env_config(data: Any, source: str = "<memory>") -> EnvConfig:
         raise dep.fail("far_m", f"must exceed near_m ({depth.near_m}), got {depth.far_m}")
     dep.close()
 
-    phy = top.section("physics") if "physics" in top._data else _Section({}, "physics", source)
+    phy = top.section("physics") if "physics" in top else Section({}, "physics", source)
     physics = PhysicsConfig(max_timestep_s=phy.number("max_timestep_s", 0.002, positive=True))
     if physics.max_timestep_s > episode.frame_period_s:
         raise phy.fail("max_timestep_s", "must not exceed the frame period 1/fps")
@@ -318,12 +243,12 @@ def parse_env_config(data: Any, source: str = "<memory>") -> EnvConfig:
     scene = SceneConfig(
         table_half_size_m=(half[0], half[1]),
         table_centre_m=(centre[0], centre[1]),
-        object_region_x_m=obj.range("x_m"),
-        object_region_y_m=obj.range("y_m"),
-        target_region_x_m=tgt.range("x_m"),
-        target_region_y_m=tgt.range("y_m"),
+        object_region_x_m=_range(obj, "x_m"),
+        object_region_y_m=_range(obj, "y_m"),
+        target_region_x_m=_range(tgt, "x_m"),
+        target_region_y_m=_range(tgt, "y_m"),
         min_start_target_distance_m=sc.number("min_start_target_distance_m", positive=True),
-        yaw_range_deg=sc.range("yaw_range_deg"),
+        yaw_range_deg=_range(sc, "yaw_range_deg"),
         shapes=_read_shapes(sc.section("shapes")),
         colours=_read_colours(sc.section("colours")),
         colour_jitter=sc.number("colour_jitter", 0.0),

@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 
 from d2a_bench.camera import T_world_cam, intrinsics, project, relative_depth
 from d2a_bench.config import EnvConfig, load_env_config
+from d2a_bench.envs.success import PlaceState, judge
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.paths import assets_dir
 from d2a_bench.sim import objects
@@ -300,35 +301,35 @@ class PickPlaceEnv(MujocoEnv):
         ids, d, cfg = self._ids, self.data, self.config
         body = ids.slot_bodies[0]
         pos = d.xpos[body].copy()
-        quat = d.xquat[body].copy()
-        speed = float(np.linalg.norm(d.qvel[ids.slot_dof[0] : ids.slot_dof[0] + 3]))
+        ee = d.site_xpos[ids.ee_site].copy()
         target = np.array([*self.layout.target_xy_m, 0.0])
-        xy_px, z_m = project(pos[None], self.intrinsics, self.T_world_cam)
         left, right = self._finger_contacts()
-        half_h = self._object_half_height_m
-        s = cfg.success
-        placed = float(np.linalg.norm(pos[:2] - target[:2])) <= s.position_tolerance_m
-        resting = pos[2] <= half_h + s.rest_height_tolerance_m and speed <= s.rest_speed_m_s
-        released = not (left or right)
-        lifted = self._max_lift_m >= s.min_lift_m
-        ee = d.site_xpos[ids.ee_site]
+        verdict = judge(
+            PlaceState(
+                object_pos_m=pos,
+                object_speed_m_s=float(np.linalg.norm(d.qvel[ids.slot_dof[0] : ids.slot_dof[0] + 3])),
+                object_half_height_m=self._object_half_height_m,
+                target_xy_m=target[:2],
+                ee_pos_m=ee,
+                left_touch=left,
+                right_touch=right,
+                max_lift_m=self._max_lift_m,
+            ),
+            cfg.success,
+        )
+        xy_px, z_m = project(pos[None], self.intrinsics, self.T_world_cam)
         return {
             "object_pos_m": pos,
-            "object_quat_wxyz": quat,
+            "object_quat_wxyz": d.xquat[body].copy(),
             "object_px": xy_px[0],
             "object_rel_depth": float(relative_depth(z_m[0], cfg.depth)),
             "target_pos_m": target,
-            "ee_pos_m": ee.copy(),
+            "ee_pos_m": ee,
             "is_grasped": left and right,
             "max_lift_m": self._max_lift_m,
-            "success": bool(placed and resting and released and lifted and not sim_diverged),
+            "success": verdict.success and not sim_diverged,
             "sim_diverged": sim_diverged,
-            "reward_terms": {
-                "reach": -float(np.linalg.norm(ee - pos)),
-                "grasp": float(left and right),
-                "lift": min(self._max_lift_m / s.min_lift_m, 1.0),
-                "place": -float(np.linalg.norm(pos[:2] - target[:2])),
-            },
+            "reward_terms": verdict.reward_terms,
         }
 
 
