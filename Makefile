@@ -19,7 +19,8 @@ demo: $(STAMP)
 	$(BIN)/d2a-bench generate --env D2A-PickPlace-v0 --episodes 6 --seed 0 --out demo_out/dataset --workers 2
 	$(BIN)/d2a-bench validate demo_out/dataset
 	$(BIN)/d2a-bench preview demo_out/dataset --out demo_out/preview
-	@echo "Preview: demo_out/preview/contact_sheet.png and demo_out/preview/episodes.gif"
+	$(BIN)/d2a-bench export-cases --episodes 4 --seed 1000000 --out demo_out/cases --format all
+	@echo "Preview: demo_out/preview/{contact_sheet.png,episodes.gif,references.png}; cases: demo_out/cases/FORMAT.md"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

@@ -89,7 +89,7 @@ def project(
     return np.stack([x, y], axis=1), z
 
 
-def relative_depth(z_m: NDArray[np.float64] | float, depth: DepthConfig) -> NDArray[np.float64]:
+def relative_depth(z_m: NDArray[np.floating] | float, depth: DepthConfig) -> NDArray[np.float64]:
     """``(z - near) / (far - near)`` clipped to [0, 1]; 0 is nearest."""
     z = np.asarray(z_m, dtype=np.float64)
     return np.clip((z - depth.near_m) / (depth.far_m - depth.near_m), 0.0, 1.0)

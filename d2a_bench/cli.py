@@ -7,7 +7,7 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from d2a_bench.errors import D2AError
+from d2a_bench.errors import D2AError, InvalidArgumentError
 
 
 def _generate(args: argparse.Namespace) -> int:
@@ -36,8 +36,32 @@ def _preview(args: argparse.Namespace) -> int:
     from d2a_bench.preview import write_preview
 
     out = Path(args.out) if args.out else Path(args.dir) / "preview"
-    sheet, gif = write_preview(Path(args.dir), out, args.episodes)
-    print(f"wrote {sheet} and {gif}")
+    sheet, gif, refs = write_preview(Path(args.dir), out, args.episodes)
+    print(f"wrote {sheet}, {gif} and {refs}")
+    return 0
+
+
+def _export_cases(args: argparse.Namespace) -> int:
+    from d2a_bench.cases.export import export_cases
+    from d2a_bench.suites import get_suite
+
+    if args.suite:
+        if args.episodes is not None or args.seed is not None:
+            raise InvalidArgumentError("give either --suite or --episodes/--seed, not both")
+        suite = get_suite(args.suite, args.benchmarks)
+        env_id, episodes, seed = suite.env_id, suite.episodes, suite.seed
+    else:
+        if args.episodes is None:
+            raise InvalidArgumentError("give --suite NAME or --episodes N [--seed S]")
+        env_id, episodes, seed = args.env, args.episodes, args.seed or 0
+    index = export_cases(
+        env_id, episodes, seed, Path(args.out), args.format, suite=args.suite, workers=args.workers
+    )
+    formats = ", ".join(index["formats"]) or "d2a only"
+    print(
+        f"{args.out}: {index['n_cases']} cases of {env_id} (seeds {seed}..{seed + episodes - 1}; formats: "
+        f"{formats}); layout in {args.out}/FORMAT.md"
+    )
     return 0
 
 
@@ -74,6 +98,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="output folder (default DIR/preview)")
     p.add_argument("--episodes", type=int, default=4, help="episodes to show (default 4)")
     p.set_defaults(run=_preview)
+
+    p = sub.add_parser("export-cases", help="write benchmark cases for any video model")
+    p.add_argument("--suite", help="a suite of benchmarks.yaml (smoke, standard, ...)")
+    p.add_argument("--benchmarks", help="benchmarks file (default: the shipped benchmarks.yaml)")
+    p.add_argument("--env", default="D2A-PickPlace-v0", help="env id, with --episodes")
+    p.add_argument("--episodes", type=int, help="number of cases N, instead of --suite")
+    p.add_argument("--seed", type=int, help="case i replays seed S + i (default 0)")
+    p.add_argument("--out", required=True, help="output folder (created; a re-run resumes it)")
+    p.add_argument(
+        "--format",
+        action="append",
+        help="also write a baseline's inputs: tora, draganything, motionctrl, "
+        "levitor, or all (repeatable or comma-separated)",
+    )
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.set_defaults(run=_export_cases)
 
     p = sub.add_parser("envs", help="list the registered env ids")
     p.set_defaults(run=_envs)

@@ -35,6 +35,14 @@ def envs_dir() -> Path:
     return _data_dir("envs")
 
 
+def benchmarks_file() -> Path:
+    """The shipped ``benchmarks.yaml`` (suites and CI floors)."""
+    for candidate in (_PACKAGE_DIR / "_data" / "benchmarks.yaml", _PACKAGE_DIR.parent / "benchmarks.yaml"):
+        if candidate.is_file():
+            return candidate
+    raise D2AError("d2a-bench cannot find its benchmarks.yaml; reinstall the package")
+
+
 def franka_assets_dir() -> Path:
     """The Franka Panda MJCF folder shipped inside ``gymnasium-robotics``.
 

@@ -45,8 +45,36 @@ def contact_sheet(episodes: list[Episode], columns: int = 7) -> Image.Image:
     return Image.fromarray(np.concatenate(rows, axis=0))
 
 
-def write_preview(root: Path, out: Path, n_episodes: int = 4) -> tuple[Path, Path]:
-    """Writes ``contact_sheet.png`` and ``episodes.gif`` for the first episodes of a dataset."""
+def reference_sheet(episodes: list[Episode]) -> Image.Image:
+    """One row per episode: the reference-image variants side by side, then the depth legend."""
+    from d2a_bench.conditioning.reference import VARIANTS, colour_bar, reference_variants
+    from d2a_bench.config import DepthConfig
+
+    rows = []
+    depth = DepthConfig(episodes[0].depth_near_m, episodes[0].depth_far_m)
+    for ep in episodes:
+        variants = reference_variants(ep.rgb[0], ep.depth_m[0], ep.trajectory, depth)
+        tiles = [
+            Image.fromarray(variants[v]).resize(
+                (ep.resolution[0] * _SCALE, ep.resolution[1] * _SCALE), Image.Resampling.NEAREST
+            )
+            for v in VARIANTS
+        ]
+        rows.append(np.concatenate([np.asarray(t) for t in tiles], axis=1))
+    sheet = np.concatenate(rows, axis=0)
+    bar = np.asarray(Image.fromarray(colour_bar(depth, height=sheet.shape[0])))
+    header = Image.new("RGB", (sheet.shape[1] + bar.shape[1], 14), (255, 255, 255))
+    draw = ImageDraw.Draw(header)
+    tile_w = sheet.shape[1] // len(VARIANTS)
+    for k, name in enumerate(VARIANTS):
+        draw.text((k * tile_w + 4, 1), name, fill=(0, 0, 0))
+    body = np.concatenate([sheet, bar], axis=1)
+    return Image.fromarray(np.concatenate([np.asarray(header), body], axis=0))
+
+
+def write_preview(root: Path, out: Path, n_episodes: int = 4) -> tuple[Path, Path, Path]:
+    """Writes ``contact_sheet.png``, ``episodes.gif`` and ``references.png`` (the
+    reference-image variants) for the first episodes of a dataset."""
     folders = episode_folders(root, include_failed=True)[:n_episodes]
     if not folders:
         raise DatasetError(f"{root} holds no episodes to preview")
@@ -64,4 +92,6 @@ def write_preview(root: Path, out: Path, n_episodes: int = 4) -> tuple[Path, Pat
         frames.append(Image.fromarray(np.concatenate(tiles, axis=1)))
     fps = episodes[0].fps
     frames[0].save(gif, save_all=True, append_images=frames[1:], duration=int(1000 / fps), loop=0)
-    return sheet, gif
+    refs = out / "references.png"
+    reference_sheet(episodes).save(refs)
+    return sheet, gif, refs

@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Any
-
 import gymnasium
 import numpy as np
 
 from d2a_bench.camera import project
+from d2a_bench.checks import check_seed
 from d2a_bench.envs.pick_place import unwrap
 from d2a_bench.episode import Episode, ObjectInfo
-from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.experts import PickPlaceExpert
 from d2a_bench.prompt import pixel_prompt
 from d2a_bench.sim.layout import PlacedObject
@@ -21,13 +19,6 @@ from d2a_bench.versions import versions
 
 def _object_info(o: PlacedObject) -> ObjectInfo:
     return ObjectInfo(o.shape, SHAPE_NOUNS[o.shape], o.colour, o.rgba, o.size_m)
-
-
-def check_seed(seed: Any) -> int:
-    """A seed must be a non-negative integer (numpy's generators need one)."""
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InvalidArgumentError(f"a seed is a non-negative integer, got {seed!r}")
-    return int(seed)
 
 
 def record_episode(env: gymnasium.Env, seed: int, expert: PickPlaceExpert | None = None) -> Episode:

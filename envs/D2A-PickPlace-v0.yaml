@@ -24,8 +24,8 @@ render:
 
 depth:
   # Relative depth d = (z - near) / (far - near), clipped to [0, 1]; 0 = nearest.
-  near_m: 0.6
-  far_m: 1.8
+  near_m: 0.85
+  far_m: 2.0
 
 physics:
   max_timestep_s: 0.004

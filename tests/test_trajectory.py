@@ -50,3 +50,24 @@ def test_recorded_trajectory_follows_the_object(small_dataset):
         assert np.linalg.norm(ep.trajectory[-1, :2] - target_px[0]) < 4.0
         assert np.all((ep.trajectory[:, 2] >= 0) & (ep.trajectory[:, 2] <= 1))
         assert ep.trajectory_visible[0]
+
+
+def test_mask_centres_agree_with_projected_centres(make):
+    """Over 50 seeds at 128x128, mask centres lie within 1.5 px of the projected 3-D centre on average."""
+    from d2a_bench.camera import project
+    from d2a_bench.experts import PickPlaceExpert
+    from d2a_bench.rollout import record_episode
+
+    env = make()
+    expert = PickPlaceExpert(env)
+    base = env.unwrapped
+    errors = []
+    for seed in range(50):
+        ep = record_episode(env, 5000 + seed, expert)
+        centre_px, _ = project(ep.object_pose[:, :3], base.intrinsics, base.T_world_cam)
+        errors.append(np.linalg.norm(ep.trajectory[:, :2] - centre_px, axis=1))
+    err = np.concatenate(errors)
+    assert err.mean() <= 1.5
+    assert np.median(err) <= 1.0
+    # The worst frames are those where the fingers hide part of the object.
+    assert err.max() < 5.0

@@ -8,41 +8,24 @@ the same command again resumes it, skipping the finished episodes.
 from __future__ import annotations
 
 import json
-import multiprocessing as mp
 from pathlib import Path
 from typing import Any
 
-from tqdm import tqdm
-
+from d2a_bench.checks import check_count
 from d2a_bench.dataset import layout as L
 from d2a_bench.dataset.writer import EpisodeSummary, prepare_root, write_episode, write_index
-from d2a_bench.errors import InvalidArgumentError
+from d2a_bench.parallel import run_indexed, worker_state
 from d2a_bench.registration import get_env_config
 from d2a_bench.versions import versions
-
-_worker: dict[str, Any] = {}
-
-
-def check_count(name: str, value: Any, minimum: int = 1) -> int:
-    """Counts from the command line or from code must be integers >= minimum."""
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise InvalidArgumentError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return value
-
-
-def _init_worker(env_id: str, root: str, base_seed: int) -> None:
-    import d2a_bench  # registers the env ids in the spawned process
-    from d2a_bench.experts import PickPlaceExpert
-
-    env = d2a_bench.make_env(env_id)
-    _worker.update(env=env, expert=PickPlaceExpert(env), root=Path(root), base_seed=base_seed)
 
 
 def _run_one(index: int) -> EpisodeSummary:
     from d2a_bench.rollout import record_episode
 
-    episode = record_episode(_worker["env"], _worker["base_seed"] + index, _worker["expert"])
-    return write_episode(_worker["root"], index, episode)
+    state = worker_state()
+    root, base_seed = state["args"]["root"], state["args"]["base_seed"]
+    episode = record_episode(state["env"], base_seed + index, state["expert"])
+    return write_episode(Path(root), index, episode)
 
 
 def _existing(root: Path) -> dict[int, EpisodeSummary]:
@@ -89,27 +72,16 @@ def generate_dataset(
     prepare_root(out, config, seed)
     summaries = _existing(out)
     todo = [i for i in range(episodes) if i not in summaries]
-    bar = tqdm(
-        total=episodes,
-        initial=episodes - len(todo),
+    results = run_indexed(
+        env_id,
+        _run_one,
+        todo,
+        workers=workers,
+        args={"root": str(out), "base_seed": seed},
         desc=f"generate {env_id}",
-        unit="ep",
-        disable=not progress,
-        dynamic_ncols=True,
+        total=episodes,
+        progress=progress,
     )
-    try:
-        if todo and workers == 1:
-            _init_worker(env_id, str(out), seed)
-            for index in todo:
-                summaries[index] = _run_one(index)
-                bar.update()
-            _worker.clear()
-        elif todo:
-            ctx = mp.get_context("spawn")
-            with ctx.Pool(min(workers, len(todo)), _init_worker, (env_id, str(out), seed)) as pool:
-                for summary in pool.imap_unordered(_run_one, todo):
-                    summaries[summary.index] = summary
-                    bar.update()
-    finally:
-        bar.close()
+    for summary in results:
+        summaries[summary.index] = summary
     return write_index(out, config, seed, list(summaries.values()), versions())

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -12,7 +10,7 @@ from typing import Any
 from d2a_bench.config import EnvConfig
 from d2a_bench.dataset import layout as L
 from d2a_bench.episode import Episode
-from d2a_bench.errors import DatasetError
+from d2a_bench.outdir import claim, commit, remove_stale_temporaries, temporary_sibling, write_json
 from d2a_bench.video import write_depth, write_masks, write_mp4
 
 
@@ -39,13 +37,6 @@ class EpisodeSummary:
         }
 
 
-def write_json(path: Path, data: Any) -> None:
-    """Writes JSON atomically (temporary file, then rename)."""
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=1))
-    os.replace(tmp, path)
-
-
 def write_episode(root: Path, index: int, episode: Episode) -> EpisodeSummary:
     """Writes one episode into a temporary folder, then renames it into place.
 
@@ -54,19 +45,14 @@ def write_episode(root: Path, index: int, episode: Episode) -> EpisodeSummary:
     """
     final = L.episode_dir(root, index, episode.success)
     final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}")
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    tmp.mkdir()
+    tmp = temporary_sibling(final)
     write_mp4(tmp / "rgb.mp4", episode.rgb, episode.fps)
     write_depth(tmp / "depth_mm.npz", episode.depth_m)
     write_masks(tmp / "mask.npz", episode.mask)
     (tmp / "episode.json").write_text(json.dumps(episode.low_dim()))
     checksums = {name: L.sha256(tmp / name) for name in L.EPISODE_FILES}
     (tmp / L.CHECKSUM_FILE).write_text(json.dumps(checksums, indent=1))
-    if final.exists():
-        shutil.rmtree(final)
-    os.replace(tmp, final)
+    commit(tmp, final)
     return EpisodeSummary(
         index=index,
         seed=episode.seed,
@@ -98,37 +84,8 @@ def prepare_root(root: Path, config: EnvConfig, base_seed: int) -> None:
             not a d2a-bench dataset, or holds a dataset of another env, seed or
             env config.
     """
-    wanted = identity(config, base_seed)
-    if root.exists() and not root.is_dir():
-        raise DatasetError(f"{root} exists and is not a folder; choose another --out")
-    ident = root / L.IDENTITY_FILE
-    if root.is_dir() and any(root.iterdir()):
-        if not ident.is_file():
-            raise DatasetError(
-                f"{root} is not empty and is not a d2a-bench dataset (no {L.IDENTITY_FILE}); "
-                "choose an empty or new --out folder"
-            )
-        try:
-            found = json.loads(ident.read_text())
-        except (OSError, ValueError) as exc:
-            raise DatasetError(f"{ident} is unreadable ({exc}); choose another --out folder") from exc
-        for key in ("schema", "env_id", "base_seed", "env_config"):
-            if found.get(key) != wanted[key]:
-                shown = "" if key == "env_config" else f" ({found.get(key)!r} there, {wanted[key]!r} asked)"
-                raise DatasetError(
-                    f"{root} holds a dataset with another {key}{shown}; "
-                    "use a new --out folder to generate this one"
-                )
-    else:
-        try:
-            root.mkdir(parents=True, exist_ok=True)
-            write_json(ident, wanted)
-        except OSError as exc:
-            raise DatasetError(f"cannot write to {root} ({exc.strerror}); choose a writable --out") from exc
-    for stale in root.glob(".*.tmp-*"):
-        shutil.rmtree(stale, ignore_errors=True) if stale.is_dir() else stale.unlink()
-    for stale in (root / L.FAILED_DIR).glob(".*.tmp-*"):
-        shutil.rmtree(stale, ignore_errors=True)
+    claim(root, L.IDENTITY_FILE, identity(config, base_seed), "dataset")
+    remove_stale_temporaries(root / L.FAILED_DIR)
 
 
 def write_index(

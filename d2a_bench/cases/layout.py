@@ -1,0 +1,62 @@
+"""The on-disk layout of exported cases, and the FORMAT.md written beside them."""
+
+from __future__ import annotations
+
+from d2a_bench.episode import TRAJECTORY_CONVENTIONS
+
+SCHEMA = "d2a-bench/cases/1"
+IDENTITY_FILE = "export.json"
+INDEX_FILE = "cases.json"
+FORMAT_FILE = "FORMAT.md"
+COLOURBAR_FILE = "reference_colorbar.png"
+
+PROMPT_CONVENTIONS = (
+    "the prompt names pixel coordinates (x, y) of the first frame at the recorded resolution, "
+    "origin at the top-left corner, x right, y down, rounded to whole pixels: blue = the gripper, "
+    "red = the object's start, green = its destination"
+)
+DEPTH_PNG_CONVENTIONS = "16-bit PNG, planar metric depth in millimetres (0 = no value)"
+
+
+def case_dirname(index: int) -> str:
+    return f"case_{index:04d}"
+
+
+def format_md(env_id: str, n_frames: int, fps: float, width: int, height: int, formats: list[str]) -> str:
+    """The FORMAT.md that documents a case folder for people who run their own models."""
+    baselines = "\n".join(f"- `<case>/{f}/`: the {f} baseline's inputs (see its README.txt)" for f in formats)
+    return f"""# d2a-bench cases ({env_id})
+
+Each `case_NNNN/` folder is one benchmark case. A method sees only these files; the
+simulator seed that replays the case is kept in `cases.json` for the harness.
+
+## Inputs, per case
+
+| file | content |
+|---|---|
+| `first_frame.png` | first RGB frame, {width}x{height} |
+| `first_depth.png` | first depth frame: {DEPTH_PNG_CONVENTIONS} |
+| `mask.png` | manipulated object in the first frame: 8-bit, 255 = object |
+| `reference.png` | the reference image I_0^ref: start (red) and end (green) points and the trajectory, coloured by relative depth (viridis, `../{COLOURBAR_FILE}` is the legend) |
+| `reference_<variant>.png` | ablation variants: `first_depth` (the depth frame, coloured), `point_frame`, `trajectory_2d`; `first_frame.png` is the plain variant |
+| `prompt.txt` | the text prompt |
+| `trajectory.json` | `points`: {n_frames} rows of (x, y, d), one per frame to generate, and its conventions |
+| `case.json` | frame count, fps, resolution, camera intrinsics, object name, prompt and conventions |
+
+Conventions: {TRAJECTORY_CONVENTIONS}. Prompt: {PROMPT_CONVENTIONS}.
+{baselines}
+
+## What a method returns, per case
+
+Write your videos into a folder that mirrors the case ids, then run
+`d2a-bench evaluate --method external --videos THAT_FOLDER`:
+
+| file | content |
+|---|---|
+| `<case>/rgb.mp4` | the generated RGB video: exactly {n_frames} frames at {fps:g} fps, {width}x{height}; a missing or unreadable video, or another frame count or size, is recorded as that case's error and counts as a failure |
+| `<case>/depth.npz` (optional) | key `depth_m`: ({n_frames}, {height}, {width}) float planar depth in metres, or key `depth_mm`: uint16 millimetres |
+| `<case>/depth/NNNN.png` (optional, instead of depth.npz) | one {DEPTH_PNG_CONVENTIONS} per frame, NNNN = 0000, 0001, ... |
+
+Without depth, a case is scored with the RGB-only policy, as the paper scores baselines
+that output no depth.
+"""

@@ -1,0 +1,86 @@
+"""Output folders that d2a-bench owns: claimed by an identity file, resumed, never clobbered."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+from d2a_bench.errors import DatasetError
+
+
+def write_json(path: Path, data: Any) -> None:
+    """Writes JSON atomically (temporary file, then rename)."""
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    tmp.write_text(json.dumps(data, indent=1))
+    os.replace(tmp, path)
+
+
+def claim(root: Path, identity_file: str, wanted: dict[str, Any], kind: str) -> None:
+    """Creates ``root`` for this output, or checks that an existing one holds the same output.
+
+    Args:
+        root: The output folder.
+        identity_file: Name of the file inside it that records what it holds.
+        wanted: The identity of what is about to be written (JSON-ready).
+        kind: What the folder holds, for messages ("dataset", "case set").
+
+    Raises:
+        DatasetError: if the folder cannot be written, is not empty and not a
+            d2a-bench output, or holds an output with another identity.
+    """
+    if root.exists() and not root.is_dir():
+        raise DatasetError(f"{root} exists and is not a folder; choose another --out")
+    ident = root / identity_file
+    if root.is_dir() and any(root.iterdir()):
+        if not ident.is_file():
+            raise DatasetError(
+                f"{root} is not empty and is not a d2a-bench {kind} (no {identity_file}); "
+                "choose an empty or new --out folder"
+            )
+        try:
+            found = json.loads(ident.read_text())
+        except (OSError, ValueError) as exc:
+            raise DatasetError(f"{ident} is unreadable ({exc}); choose another --out folder") from exc
+        for key, value in wanted.items():
+            if found.get(key) != value:
+                shown = "" if isinstance(value, dict) else f" ({found.get(key)!r} there, {value!r} asked)"
+                raise DatasetError(
+                    f"{root} holds a {kind} with another {key}{shown}; use a new --out folder for this one"
+                )
+    else:
+        try:
+            root.mkdir(parents=True, exist_ok=True)
+            write_json(ident, wanted)
+        except OSError as exc:
+            raise DatasetError(f"cannot write to {root} ({exc.strerror}); choose a writable --out") from exc
+    remove_stale_temporaries(root)
+
+
+def remove_stale_temporaries(folder: Path) -> None:
+    """Deletes what killed writers left (``.NAME.tmp-PID`` entries)."""
+    if not folder.is_dir():
+        return
+    for stale in folder.glob(".*.tmp-*"):
+        if stale.is_dir():
+            shutil.rmtree(stale, ignore_errors=True)
+        else:
+            stale.unlink(missing_ok=True)
+
+
+def temporary_sibling(final: Path) -> Path:
+    """An empty temporary folder beside ``final``, to be renamed onto it when complete."""
+    tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir(parents=True)
+    return tmp
+
+
+def commit(tmp: Path, final: Path) -> None:
+    """Moves a finished temporary folder into place, replacing an older one."""
+    if final.exists():
+        shutil.rmtree(final)
+    os.replace(tmp, final)
