@@ -42,9 +42,8 @@ def main() -> None:
     parser.add_argument("--env", default="D2A-PickPlace-v0")
     args = parser.parse_args()
     err, vis, phases = errors(args.env, args.episodes, args.seed)
-    print(
-        f"\nMask centre vs projected 3-D centre, {args.env}, seeds {args.seed}..{args.seed + args.episodes - 1}"
-    )
+    last = args.seed + args.episodes - 1
+    print(f"\nMask centre vs projected 3-D centre, {args.env}, seeds {args.seed}..{last}")
     print("| frames | n | mean [px] | median [px] | p95 [px] | max [px] |")
     print("|---|---|---|---|---|---|")
     groups = {"all": np.ones_like(vis), "object visible": vis}
@@ -52,9 +51,8 @@ def main() -> None:
         groups[f"phase {phase}"] = np.array([p == phase for p in phases])
     for name, sel in groups.items():
         e = err[sel]
-        print(
-            f"| {name} | {e.size} | {e.mean():.2f} | {np.median(e):.2f} | {np.percentile(e, 95):.2f} | {e.max():.2f} |"
-        )
+        stats = f"{e.mean():.2f} | {np.median(e):.2f} | {np.percentile(e, 95):.2f} | {e.max():.2f}"
+        print(f"| {name} | {e.size} | {stats} |")
 
 
 if __name__ == "__main__":
