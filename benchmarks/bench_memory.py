@@ -1,4 +1,4 @@
-"""Resident memory over a long run: 1000+ frames recorded in one env, and env make/close cycles.
+"""Resident memory over a long run: 1000+ frames recorded in one env, and 30 env make/close cycles.
 
 A renderer leak shows as RSS that keeps growing; a flat line passes.
 
@@ -8,6 +8,7 @@ A renderer leak shows as RSS that keeps growing; a flat line passes.
 from __future__ import annotations
 
 import argparse
+import gc
 import resource
 
 
@@ -39,13 +40,15 @@ def main() -> None:
         samples.append((frames, _rss_mb()))
     env.close()
     cycles = []
-    for _ in range(10):
+    for _ in range(30):
         e = d2a_bench.make_env(args.env)
         e.reset(seed=0)
         e.close()
+        del e
+        gc.collect()
         cycles.append(_rss_mb())
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"\nMemory, {args.env}: {frames} frames recorded in one env, then 10 make/reset/close cycles")
+    print(f"\nMemory, {args.env}: {frames} frames recorded in one env, then 30 make/reset/close cycles")
     print("| after | RSS [MB] |")
     print("|---|---|")
     shown = samples[:: max(1, len(samples) // 5)]
@@ -53,12 +56,13 @@ def main() -> None:
         shown.append(samples[-1])
     for f, rss in shown:
         print(f"| {f} frames | {rss:.0f} |")
-    print(f"| 1st make/close cycle | {cycles[0]:.0f} |")
-    print(f"| 10th make/close cycle | {cycles[-1]:.0f} |")
+    for k in (0, 9, 19, 29):
+        print(f"| make/reset/close cycle {k + 1} | {cycles[k]:.0f} |")
     growth = samples[-1][1] - samples[len(samples) // 5][1]
     print(
         f"\nRSS growth over the last 80 % of the run: {growth:+.1f} MB; "
-        f"over 9 make/close cycles: {cycles[-1] - cycles[0]:+.1f} MB; peak RSS {peak:.0f} MB"
+        f"make/close cycles 11-30: RSS between {min(cycles[10:]):.0f} and {max(cycles[10:]):.0f} MB; "
+        f"peak RSS {peak:.0f} MB"
     )
 
 
