@@ -63,12 +63,12 @@ class Outcome:
 
 def smooth(rows: NDArray[np.floating], window: int) -> NDArray[np.float64]:
     """Centred moving average along time; the ends average over what exists."""
-    rows = np.asarray(rows, dtype=np.float64)
+    data = np.asarray(rows, dtype=np.float64)
     if window == 1:
-        return rows.copy()
+        return data.copy()
     half = window // 2
-    cumsum = np.cumsum(np.pad(rows, ((1, 0), (0, 0))), axis=0)
-    n = len(rows)
+    cumsum = np.cumsum(np.pad(data, ((1, 0), (0, 0))), axis=0)
+    n = len(data)
     lo = np.clip(np.arange(n) - half, 0, n)
     hi = np.clip(np.arange(n) + half + 1, 0, n)
     return (cumsum[hi] - cumsum[lo]) / (hi - lo)[:, None]
@@ -112,7 +112,8 @@ def replay(
     gripper = np.asarray(gripper, dtype=np.float64).reshape(-1)
     if joints.shape != (n, 7) or gripper.shape != (n,):
         raise InvalidArgumentError(
-            f"replay needs ({n}, 7) joint rows and ({n},) gripper states, got {joints.shape} and {gripper.shape}"
+            f"replay needs ({n}, 7) joint rows and ({n},) gripper states, "
+            f"got {joints.shape} and {gripper.shape}"
         )
     if not (np.all(np.isfinite(joints)) and np.all(np.isfinite(gripper))):
         raise InvalidArgumentError("replay got NaN or infinite joint or gripper values")
