@@ -65,6 +65,32 @@ def _export_cases(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train_policy(args: argparse.Namespace) -> int:
+    from d2a_bench.policy.configuration_policy import TrainConfig
+    from d2a_bench.policy.training import train_policy
+
+    overrides = {k: v for k, v in (("steps", args.steps), ("ae_steps", args.ae_steps)) if v is not None}
+    train = TrainConfig(**overrides)
+    state = train_policy(
+        Path(args.data),
+        Path(args.out),
+        args.variant,
+        Path(args.val) if args.val else None,
+        train,
+        autoencoder_from=Path(args.autoencoder_from) if args.autoencoder_from else None,
+    )
+    last = next((e for e in reversed(state["log"]) if "joint_mae_rad" in e), None)
+    figures = (
+        f", val joint MAE {last['joint_mae_rad']:.4f} rad, gripper acc {last['gripper_acc']:.3f}"
+        if last
+        else ""
+    )
+    print(
+        f"{args.out}: {args.variant} policy, {state['step']} steps, {state['wall_s'] / 60:.1f} min{figures}"
+    )
+    return 0
+
+
 def _envs(args: argparse.Namespace) -> int:
     from d2a_bench.registration import get_env_config, known_env_ids
 
@@ -114,6 +140,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     p.set_defaults(run=_export_cases)
+
+    p = sub.add_parser("train-policy", help="train the video-to-joints policy (resumes an unfinished --out)")
+    p.add_argument("--data", required=True, help="training dataset (d2a-bench generate)")
+    p.add_argument("--val", help="held-out dataset for validation figures")
+    p.add_argument("--out", required=True, help="checkpoint file")
+    p.add_argument("--variant", choices=("rgbd", "rgb"), default="rgbd")
+    p.add_argument("--steps", type=int, help="policy steps (default: TrainConfig.steps)")
+    p.add_argument("--ae-steps", type=int, help="autoencoder steps (default: TrainConfig.ae_steps)")
+    p.add_argument("--autoencoder-from", help="reuse the autoencoder of this checkpoint (skips stage 1)")
+    p.set_defaults(run=_train_policy)
 
     p = sub.add_parser("envs", help="list the registered env ids")
     p.set_defaults(run=_envs)

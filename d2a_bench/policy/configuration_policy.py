@@ -1,0 +1,93 @@
+"""Typed configurations of the frame autoencoder, the policy and their training."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from d2a_bench.errors import InvalidArgumentError
+
+VARIANTS = ("rgbd", "rgb")
+
+
+@dataclass(frozen=True)
+class AutoencoderConfig:
+    """A convolutional frame autoencoder shared by RGB and (3-channel) depth frames."""
+
+    image_size: int = 128
+    latent_channels: int = 8
+    widths: tuple[int, ...] = (24, 48, 64)
+    """Channels of the stride-2 stages; the latent is image_size / 2**len(widths) wide."""
+
+    @property
+    def latent_size(self) -> int:
+        return self.image_size // 2 ** len(self.widths)
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    """The policy network (see ``modeling_policy``)."""
+
+    variant: str = "rgbd"
+    """``rgbd`` (RGB + depth videos) or ``rgb`` (for methods that output no depth)."""
+    autoencoder: AutoencoderConfig = field(default_factory=AutoencoderConfig)
+    patch: int = 2
+    """Patch size on the latent grid."""
+    dim: int = 96
+    heads: int = 4
+    spatial_layers: int = 2
+    temporal_layers: int = 2
+    cross_layers: int = 1
+    max_frames: int = 64
+    dropout: float = 0.0
+    depth_near_m: float = 0.85
+    depth_far_m: float = 2.0
+    """Depth is clipped to [near, far] and scaled to [0, 1] before encoding."""
+
+    def __post_init__(self) -> None:
+        if self.variant not in VARIANTS:
+            raise InvalidArgumentError(
+                f"policy variant must be one of {', '.join(VARIANTS)}, got {self.variant!r}"
+            )
+        if self.autoencoder.latent_size % self.patch:
+            raise InvalidArgumentError("the latent size must be a multiple of the patch size")
+        if self.dim % self.heads:
+            raise InvalidArgumentError("dim must be a multiple of heads")
+
+    @property
+    def uses_depth(self) -> bool:
+        return self.variant == "rgbd"
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @staticmethod
+    def from_dict(data: dict[str, Any]) -> PolicyConfig:
+        ae = AutoencoderConfig(**{**data["autoencoder"], "widths": tuple(data["autoencoder"]["widths"])})
+        return PolicyConfig(**{**data, "autoencoder": ae})
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """How ``train-policy`` trains; recorded in every checkpoint and model card."""
+
+    ae_steps: int = 300
+    ae_batch: int = 16
+    steps: int = 1500
+    batch: int = 8
+    clip_frames: int = 8
+    """Training clips: this many consecutive frames (inference runs whole episodes)."""
+    lr: float = 5e-4
+    ae_lr: float = 1e-3
+    weight_decay: float = 0.01
+    warmup_steps: int = 100
+    gripper_weight: float = 0.2
+    val_every: int = 250
+    checkpoint_every: int = 100
+    val_episodes: int = 10
+    seed: int = 0
+    augment: bool = True
+    threads: int = 2
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)

@@ -1,0 +1,116 @@
+"""Loading a policy checkpoint and predicting joints from a video.
+
+Input checks (each a clear :class:`~d2a_bench.errors.InvalidArgumentError`):
+RGB must be (N, H, W, 3) uint8 and depth (N, H, W) metres; the ``rgbd``
+policy needs depth. A video of another resolution is resized to the policy's
+(with a warning), since generators often run at their own size; the frame
+count is the caller's business (the evaluator checks it against the case).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from numpy.typing import NDArray
+
+from d2a_bench.camera import relative_depth
+from d2a_bench.config import DepthConfig
+from d2a_bench.errors import D2AError, InvalidArgumentError
+from d2a_bench.policy.configuration_policy import PolicyConfig
+from d2a_bench.policy.modeling_policy import MultimodalPolicy
+from d2a_bench.policy.training import CHECKPOINT_SCHEMA
+
+
+@dataclass(frozen=True, eq=False)
+class JointPrediction:
+    """Per-frame predictions for one video."""
+
+    joints: NDArray[np.float64]
+    """(N, 7) joint angles [rad]."""
+    gripper: NDArray[np.float64]
+    """(N,) probability that the gripper is commanded closed."""
+
+
+class CheckpointError(D2AError):
+    """A policy checkpoint is missing, corrupt, or from another version."""
+
+
+def load_policy(path: str | Path) -> MultimodalPolicy:
+    """A trained policy from a checkpoint file (``train-policy``'s output)."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"no policy checkpoint at {path}")
+    try:
+        ckpt: dict[str, Any] = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as exc:  # pickle, zip and torch errors alike
+        raise CheckpointError(f"{path} is not a readable policy checkpoint ({exc})") from exc
+    if not isinstance(ckpt, dict) or ckpt.get("schema") != CHECKPOINT_SCHEMA:
+        raise CheckpointError(f"{path} is not a d2a-bench policy checkpoint ({CHECKPOINT_SCHEMA})")
+    try:
+        model = MultimodalPolicy(PolicyConfig.from_dict(ckpt["policy_config"]))
+        model.load_state_dict(ckpt["model"])
+    except (KeyError, TypeError, RuntimeError) as exc:
+        raise CheckpointError(f"{path} does not match this version's policy network ({exc})") from exc
+    model.eval()
+    return model
+
+
+def _check_video(
+    rgb: Any, depth_m: Any, uses_depth: bool
+) -> tuple[NDArray[np.uint8], NDArray[np.float32] | None]:
+    rgb = np.asarray(rgb)
+    if rgb.ndim != 4 or rgb.shape[-1] != 3:
+        raise InvalidArgumentError(f"an RGB video is (N, H, W, 3); got shape {rgb.shape}")
+    if rgb.dtype != np.uint8:
+        raise InvalidArgumentError(f"an RGB video is uint8; got {rgb.dtype}")
+    if depth_m is None:
+        if uses_depth:
+            raise InvalidArgumentError(
+                "the rgbd policy needs a depth video; score RGB-only videos with the rgb policy"
+            )
+        return rgb, None
+    depth = np.asarray(depth_m, dtype=np.float32)
+    if depth.shape != rgb.shape[:3]:
+        raise InvalidArgumentError(f"the depth video is {depth.shape} but the RGB video is {rgb.shape[:3]}")
+    if not np.all(np.isfinite(depth)):
+        raise InvalidArgumentError("the depth video has NaN or infinite values")
+    return rgb, depth
+
+
+def predict(model: MultimodalPolicy, rgb: Any, depth_m: Any = None) -> JointPrediction:
+    """Joint angles and gripper state for every frame of a video.
+
+    Args:
+        model: A loaded policy.
+        rgb: (N, H, W, 3) uint8 frames.
+        depth_m: (N, H, W) planar depth [m]; required by ``rgbd`` policies, ignored by ``rgb``.
+    """
+    cfg = model.config
+    rgb, depth = _check_video(rgb, depth_m if cfg.uses_depth else None, cfg.uses_depth)
+    n = rgb.shape[0]
+    if n > cfg.max_frames:
+        raise InvalidArgumentError(f"the policy takes at most {cfg.max_frames} frames, got {n}")
+    size = cfg.autoencoder.image_size
+    x = torch.from_numpy(rgb).permute(0, 3, 1, 2).float()[None] / 255.0
+    d = None
+    if depth is not None:
+        rel = relative_depth(depth, DepthConfig(cfg.depth_near_m, cfg.depth_far_m)).astype(np.float32)
+        d = torch.from_numpy(rel)[None, :, None]
+    if rgb.shape[1:3] != (size, size):
+        warnings.warn(
+            f"resizing the {rgb.shape[2]}x{rgb.shape[1]} video to the policy's {size}x{size}", stacklevel=2
+        )
+        x = F.interpolate(x[0], size=(size, size), mode="bilinear", antialias=True, align_corners=False)[None]
+        if d is not None:
+            d = F.interpolate(d[0], size=(size, size), mode="bilinear", align_corners=False)[None]
+    with torch.no_grad():
+        out = model(x, d)
+    return JointPrediction(
+        joints=model.joints(out)[0].double().numpy(), gripper=torch.sigmoid(out[0, :, 7]).double().numpy()
+    )

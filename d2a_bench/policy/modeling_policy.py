@@ -1,0 +1,156 @@
+"""The multimodal policy network, as Draw2Act describes it (Sec. III-E).
+
+RGB and depth frames are encoded to latents by the frame autoencoder (frozen),
+patch-embedded separately, processed by a spatial then a temporal transformer
+per modality, exchanged through a cross-attention block, summed, and decoded
+per frame by a ResNet-style head into 7 joint angles and the gripper state.
+The ``rgb`` variant drops the depth branch and the cross-attention.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from d2a_bench.policy.configuration_policy import PolicyConfig
+from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
+
+
+def _layer(cfg: PolicyConfig) -> nn.TransformerEncoderLayer:
+    return nn.TransformerEncoderLayer(
+        cfg.dim, cfg.heads, 4 * cfg.dim, cfg.dropout, activation="gelu", batch_first=True, norm_first=True
+    )
+
+
+class ModalityEncoder(nn.Module):
+    """Latents (B, T, C, h, w) -> tokens (B, T, S, D) after spatial and temporal attention."""
+
+    def __init__(self, cfg: PolicyConfig) -> None:
+        super().__init__()
+        ae = cfg.autoencoder
+        self.patch = nn.Conv2d(ae.latent_channels, cfg.dim, cfg.patch, cfg.patch)
+        grid = ae.latent_size // cfg.patch
+        self.spatial_pos = nn.Parameter(torch.randn(1, grid * grid, cfg.dim) * 0.02)
+        self.temporal_pos = nn.Parameter(torch.randn(1, cfg.max_frames, cfg.dim) * 0.02)
+        self.spatial = nn.ModuleList(_layer(cfg) for _ in range(cfg.spatial_layers))
+        self.temporal = nn.ModuleList(_layer(cfg) for _ in range(cfg.temporal_layers))
+
+    def forward(self, z: torch.Tensor) -> torch.Tensor:
+        b, t = z.shape[:2]
+        x = self.patch(z.flatten(0, 1)).flatten(2).transpose(1, 2)  # (B*T, S, D)
+        x = x + self.spatial_pos
+        for layer in self.spatial:
+            x = layer(x)
+        s, d = x.shape[1:]
+        x = x.view(b, t, s, d).transpose(1, 2).reshape(b * s, t, d) + self.temporal_pos[:, :t]
+        for layer in self.temporal:
+            x = layer(x)
+        return x.view(b, s, t, d).transpose(1, 2)  # (B, T, S, D)
+
+
+class CrossAttention(nn.Module):
+    """Tokens of one modality attend to the other's tokens of the same frame."""
+
+    def __init__(self, cfg: PolicyConfig) -> None:
+        super().__init__()
+        self.norm_q = nn.LayerNorm(cfg.dim)
+        self.norm_kv = nn.LayerNorm(cfg.dim)
+        self.attn = nn.MultiheadAttention(cfg.dim, cfg.heads, dropout=cfg.dropout, batch_first=True)
+        self.mlp = nn.Sequential(
+            nn.LayerNorm(cfg.dim), nn.Linear(cfg.dim, 4 * cfg.dim), nn.GELU(), nn.Linear(4 * cfg.dim, cfg.dim)
+        )
+
+    def forward(self, q: torch.Tensor, kv: torch.Tensor) -> torch.Tensor:
+        shape = q.shape
+        q, kv = q.flatten(0, 1), kv.flatten(0, 1)  # (B*T, S, D)
+        kvn = self.norm_kv(kv)
+        q = q + self.attn(self.norm_q(q), kvn, kvn, need_weights=False)[0]
+        q = q + self.mlp(q)
+        return q.view(shape)
+
+
+class ResidualBlock(nn.Module):
+    def __init__(self, channels: int) -> None:
+        super().__init__()
+        self.body = nn.Sequential(
+            nn.GroupNorm(8, channels),
+            nn.SiLU(),
+            nn.Conv2d(channels, channels, 3, 1, 1),
+            nn.GroupNorm(8, channels),
+            nn.SiLU(),
+            nn.Conv2d(channels, channels, 3, 1, 1),
+        )
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x + self.body(x)
+
+
+class JointDecoder(nn.Module):
+    """Per-frame ResNet-style head: a token grid (D, g, g) -> 7 joints + 1 gripper logit."""
+
+    def __init__(self, cfg: PolicyConfig) -> None:
+        super().__init__()
+        self.grid = cfg.autoencoder.latent_size // cfg.patch
+        self.net = nn.Sequential(
+            ResidualBlock(cfg.dim),
+            nn.Conv2d(cfg.dim, cfg.dim, 3, 2, 1),
+            ResidualBlock(cfg.dim),
+            nn.AdaptiveAvgPool2d(1),
+            nn.Flatten(),
+            nn.Linear(cfg.dim, cfg.dim),
+            nn.SiLU(),
+            nn.Linear(cfg.dim, 8),
+        )
+
+    def forward(self, tokens: torch.Tensor) -> torch.Tensor:
+        b, t, _s, d = tokens.shape
+        grid = tokens.reshape(b * t, self.grid, self.grid, d).permute(0, 3, 1, 2)
+        return self.net(grid).view(b, t, 8)
+
+
+class MultimodalPolicy(nn.Module):
+    """Videos to per-frame joints.
+
+    Inputs: ``rgb`` (B, T, 3, H, W) in [0, 1]; ``depth`` (B, T, 1, H, W) relative
+    depth in [0, 1] (``rgbd`` only). Output: (B, T, 8): 7 normalised joint
+    angles (see ``joint_mean``/``joint_std``) and a gripper logit.
+    """
+
+    joint_mean: torch.Tensor
+    joint_std: torch.Tensor
+
+    def __init__(self, cfg: PolicyConfig) -> None:
+        super().__init__()
+        self.config = cfg
+        self.autoencoder = FrameAutoencoder(cfg.autoencoder)
+        self.autoencoder.requires_grad_(False)
+        self.rgb = ModalityEncoder(cfg)
+        self.depth = ModalityEncoder(cfg) if cfg.uses_depth else None
+        self.rgb_from_depth = nn.ModuleList(CrossAttention(cfg) for _ in range(cfg.cross_layers))
+        self.depth_from_rgb = nn.ModuleList(CrossAttention(cfg) for _ in range(cfg.cross_layers))
+        if not cfg.uses_depth:
+            self.rgb_from_depth, self.depth_from_rgb = nn.ModuleList(), nn.ModuleList()
+        self.decoder = JointDecoder(cfg)
+        self.register_buffer("joint_mean", torch.zeros(7))
+        self.register_buffer("joint_std", torch.ones(7))
+
+    def _latents(self, frames: torch.Tensor) -> torch.Tensor:
+        b, t = frames.shape[:2]
+        with torch.no_grad():
+            z = self.autoencoder.encode(frames.flatten(0, 1))
+        return z.view(b, t, *z.shape[1:])
+
+    def forward(self, rgb: torch.Tensor, depth: torch.Tensor | None = None) -> torch.Tensor:
+        a = self.rgb(self._latents(rgb))
+        if self.depth is not None:
+            if depth is None:
+                raise ValueError("the rgbd policy needs a depth video")
+            b = self.depth(self._latents(depth.expand(-1, -1, 3, -1, -1)))
+            for to_a, to_b in zip(self.rgb_from_depth, self.depth_from_rgb, strict=True):
+                a, b = to_a(a, b), to_b(b, a)
+            a = a + b
+        return self.decoder(a)
+
+    def joints(self, out: torch.Tensor) -> torch.Tensor:
+        """Joint angles [rad] from the network output."""
+        return out[..., :7] * self.joint_std + self.joint_mean

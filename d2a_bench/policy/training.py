@@ -1,0 +1,212 @@
+"""Training the frame autoencoder and the policy, with resumable checkpoints.
+
+``train_policy`` runs two stages: the autoencoder on single frames (RGB and
+depth alike, L1 reconstruction), then the policy on clips with the
+autoencoder frozen (L1 on normalised joints + BCE on the gripper command).
+A checkpoint is written every ``checkpoint_every`` steps; calling it again
+with the same output resumes from the last one. Validation runs whole held-out
+episodes and reports mean absolute joint error [rad] and gripper accuracy.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from tqdm import tqdm
+
+from d2a_bench.config import DepthConfig
+from d2a_bench.errors import InvalidArgumentError
+from d2a_bench.policy.configuration_policy import PolicyConfig, TrainConfig
+from d2a_bench.policy.data import EpisodeArrays, augment_clip, load_episodes, sample_clips
+from d2a_bench.policy.modeling_policy import MultimodalPolicy
+
+CHECKPOINT_SCHEMA = "d2a-bench/policy/1"
+
+
+def _lr(step: int, total: int, base: float, warmup: int) -> float:
+    if step < warmup:
+        return base * (step + 1) / warmup
+    return base * 0.5 * (1 + math.cos(math.pi * min(1.0, (step - warmup) / max(1, total - warmup))))
+
+
+def evaluate(model: MultimodalPolicy, data: EpisodeArrays, episodes: int | None = None) -> dict[str, float]:
+    """Mean absolute joint error [rad] and gripper accuracy on whole episodes."""
+    model.eval()
+    errs, hits = [], []
+    n = data.rgb.shape[0] if episodes is None else min(episodes, data.rgb.shape[0])
+    with torch.no_grad():
+        for e in range(n):
+            rgb = torch.from_numpy(data.rgb[e : e + 1]).permute(0, 1, 4, 2, 3).float() / 255.0
+            depth = torch.from_numpy(data.depth[e : e + 1].astype(np.float32))[:, :, None]
+            out = model(rgb, depth if model.config.uses_depth else None)
+            joints = model.joints(out)[0].numpy()
+            errs.append(np.abs(joints - data.joints[e]).mean(axis=0))
+            hits.append(((out[0, :, 7] > 0).numpy() == (data.gripper[e] > 0.5)).mean())
+    model.train()
+    per_joint = np.mean(errs, axis=0)
+    return {
+        "joint_mae_rad": float(per_joint.mean()),
+        "gripper_acc": float(np.mean(hits)),
+        **{f"joint{k + 1}_mae_rad": float(v) for k, v in enumerate(per_joint)},
+    }
+
+
+def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    torch.save(payload, tmp)
+    tmp.replace(path)
+
+
+def train_policy(
+    data_dir: Path,
+    out: Path,
+    variant: str = "rgbd",
+    val_dir: Path | None = None,
+    train: TrainConfig | None = None,
+    policy: PolicyConfig | None = None,
+    autoencoder_from: Path | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Trains (or resumes training of) a policy checkpoint at ``out``.
+
+    Args:
+        data_dir: A dataset from ``d2a-bench generate`` (training episodes).
+        out: Checkpoint file; an unfinished one there is resumed.
+        variant: ``rgbd`` or ``rgb``.
+        val_dir: A dataset of held-out episodes (never trained on).
+        train: Training settings.
+        policy: Network settings (``variant`` overrides its variant).
+        autoencoder_from: Reuse the autoencoder of this checkpoint and skip stage 1.
+
+    Returns:
+        The final log: settings, steps, wall time and validation figures.
+    """
+    train = train or TrainConfig()
+    base_cfg = policy or PolicyConfig()
+    cfg = PolicyConfig.from_dict({**base_cfg.to_dict(), "variant": variant})
+    torch.set_num_threads(train.threads)
+    torch.manual_seed(train.seed)
+    rng = np.random.default_rng(train.seed)
+    depth = DepthConfig(cfg.depth_near_m, cfg.depth_far_m)
+    data = load_episodes(Path(data_dir), depth)
+    val = load_episodes(Path(val_dir), depth) if val_dir else None
+    if set(val.seeds if val else ()) & set(data.seeds):
+        raise InvalidArgumentError("the validation dataset shares seeds with the training dataset")
+
+    model = MultimodalPolicy(cfg)
+    flat = data.joints.reshape(-1, 7)
+    model.joint_mean.copy_(torch.from_numpy(flat.mean(axis=0)))
+    model.joint_std.copy_(torch.from_numpy(flat.std(axis=0) + 1e-3))
+    state: dict[str, Any] = {"stage": "autoencoder", "step": 0, "log": [], "wall_s": 0.0}
+    ae_opt = torch.optim.AdamW(model.autoencoder.parameters(), lr=train.ae_lr)
+    params = [p for n, p in model.named_parameters() if not n.startswith("autoencoder.")]
+    opt = torch.optim.AdamW(params, lr=train.lr, weight_decay=train.weight_decay)
+
+    if out.is_file():
+        ckpt = torch.load(out, map_location="cpu", weights_only=False)
+        if ckpt.get("policy_config") != cfg.to_dict():
+            raise InvalidArgumentError(f"{out} was trained with another config; choose a new --out")
+        model.load_state_dict(ckpt["model"])
+        ae_opt.load_state_dict(ckpt["ae_optimizer"])
+        opt.load_state_dict(ckpt["optimizer"])
+        state = ckpt["state"]
+        rng = np.random.default_rng(train.seed + 7919 * (state["step"] + 1))
+        torch.manual_seed(train.seed + state["step"])
+    elif autoencoder_from is not None:
+        other = torch.load(autoencoder_from, map_location="cpu", weights_only=False)
+        model.autoencoder.load_state_dict(
+            {k[len("autoencoder.") :]: v for k, v in other["model"].items() if k.startswith("autoencoder.")}
+        )
+        state["stage"] = "policy"
+        state["autoencoder_from"] = str(autoencoder_from)
+
+    def checkpoint(complete: bool = False) -> None:
+        save_checkpoint(
+            out,
+            {
+                "schema": CHECKPOINT_SCHEMA,
+                "policy_config": cfg.to_dict(),
+                "train_config": train.to_dict(),
+                "model": model.state_dict(),
+                "ae_optimizer": ae_opt.state_dict(),
+                "optimizer": opt.state_dict(),
+                "state": {**state, "complete": complete},
+                "train_seeds": list(data.seeds),
+                "val_seeds": list(val.seeds) if val else [],
+            },
+        )
+
+    if state.get("complete"):
+        return state
+    started = time.monotonic() - state["wall_s"]
+    if state["stage"] == "autoencoder":
+        model.autoencoder.requires_grad_(True)
+        bar = tqdm(total=train.ae_steps, initial=state["step"], desc="autoencoder", disable=not progress)
+        frames = data.rgb.shape[0] * data.rgb.shape[1]
+        while state["step"] < train.ae_steps:
+            pick = rng.integers(0, frames, train.ae_batch)
+            e, i = pick // data.rgb.shape[1], pick % data.rgb.shape[1]
+            rgb = torch.from_numpy(data.rgb[e, i]).permute(0, 3, 1, 2).float() / 255.0
+            dep = torch.from_numpy(data.depth[e, i].astype(np.float32))[:, None].expand(-1, 3, -1, -1)
+            x = torch.cat([rgb, dep])
+            for group in ae_opt.param_groups:
+                group["lr"] = _lr(state["step"], train.ae_steps, train.ae_lr, train.warmup_steps)
+            loss = F.l1_loss(model.autoencoder(x), x)
+            ae_opt.zero_grad()
+            loss.backward()
+            ae_opt.step()
+            state["step"] += 1
+            bar.update()
+            bar.set_postfix(l1=f"{loss.item():.4f}")
+            if state["step"] % train.checkpoint_every == 0 or state["step"] == train.ae_steps:
+                state["wall_s"] = time.monotonic() - started
+                state["log"].append({"stage": "autoencoder", "step": state["step"], "l1": loss.item()})
+                checkpoint()
+        bar.close()
+        state.update(stage="policy", step=0, autoencoder_l1=loss.item() if train.ae_steps else None)
+        model.autoencoder.requires_grad_(False)
+
+    bar = tqdm(total=train.steps, initial=state["step"], desc=f"policy {variant}", disable=not progress)
+    running = None
+    while state["step"] < train.steps:
+        rgb, dep, joints, grip = sample_clips(data, train.batch, train.clip_frames, rng)
+        if train.augment:
+            rgb, dep, joints, grip = augment_clip(rgb, dep, joints, grip, rng)
+        for group in opt.param_groups:
+            group["lr"] = _lr(state["step"], train.steps, train.lr, train.warmup_steps)
+        out_t = model(rgb, dep if cfg.uses_depth else None)
+        target = (joints - model.joint_mean) / model.joint_std
+        loss = F.l1_loss(out_t[..., :7], target) + train.gripper_weight * F.binary_cross_entropy_with_logits(
+            out_t[..., 7], grip
+        )
+        opt.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(params, 1.0)
+        opt.step()
+        state["step"] += 1
+        running = loss.item() if running is None else 0.98 * running + 0.02 * loss.item()
+        bar.update()
+        bar.set_postfix(loss=f"{running:.4f}")
+        last = state["step"] == train.steps
+        if val is not None and (state["step"] % train.val_every == 0 or last):
+            figures = evaluate(model, val, train.val_episodes)
+            state["log"].append({"stage": "policy", "step": state["step"], "loss": running, **figures})
+            bar.write(
+                f"step {state['step']}: val joint MAE {figures['joint_mae_rad']:.4f} rad, "
+                f"gripper acc {figures['gripper_acc']:.3f}"
+            )
+        if state["step"] % train.checkpoint_every == 0 or last:
+            state["wall_s"] = time.monotonic() - started
+            checkpoint(complete=last)
+    bar.close()
+    state["wall_s"] = time.monotonic() - started
+    checkpoint(complete=True)
+    (out.with_suffix(".log.json")).write_text(json.dumps(state["log"], indent=1))
+    return state
