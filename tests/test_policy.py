@@ -1,0 +1,124 @@
+"""The multimodal policy: network, training resumption, loading and input checks (tiny configs)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import torch
+
+from d2a_bench.errors import InvalidArgumentError
+from d2a_bench.policy.configuration_policy import AutoencoderConfig, PolicyConfig, TrainConfig
+from d2a_bench.policy.data import augment_clip, load_episodes, sample_clips
+from d2a_bench.policy.inference import CheckpointError, load_policy, predict
+from d2a_bench.policy.modeling_policy import MultimodalPolicy
+from d2a_bench.policy.training import train_policy
+
+TINY = PolicyConfig(
+    autoencoder=AutoencoderConfig(widths=(8, 8, 8), latent_channels=4),
+    dim=16,
+    heads=2,
+    spatial_layers=1,
+    temporal_layers=1,
+)
+QUICK = TrainConfig(
+    ae_steps=2,
+    ae_batch=2,
+    steps=3,
+    batch=2,
+    clip_frames=4,
+    warmup_steps=1,
+    checkpoint_every=2,
+    val_every=3,
+    val_episodes=1,
+)
+
+
+@pytest.mark.parametrize("variant", ["rgbd", "rgb"])
+def test_network_maps_clips_to_per_frame_outputs(variant):
+    """Both variants turn (B, T) clips into 7 joints + 1 gripper logit per frame."""
+    model = MultimodalPolicy(dataclasses.replace(TINY, variant=variant))
+    rgb, depth = torch.rand(2, 5, 3, 128, 128), torch.rand(2, 5, 1, 128, 128)
+    out = model(rgb, depth if variant == "rgbd" else None)
+    assert out.shape == (2, 5, 8)
+    assert (model.depth is None) == (variant == "rgb")
+
+
+def test_augmentations_keep_shapes_and_ranges(small_dataset):
+    """Augmented clips keep their shapes and value ranges, and do change the pixels."""
+    data = load_episodes(small_dataset, _depth())
+    rng = np.random.default_rng(0)
+    batch = sample_clips(data, 4, 8, rng)
+    out = augment_clip(*batch, np.random.default_rng(3))
+    for a, b in zip(batch, out, strict=True):
+        assert a.shape == b.shape
+    assert out[0].min() >= 0 and out[0].max() <= 1
+    assert not torch.equal(out[0], batch[0])
+
+
+def _depth():
+    from d2a_bench.config import DepthConfig
+
+    return DepthConfig(TINY.depth_near_m, TINY.depth_far_m)
+
+
+@pytest.fixture(scope="module")
+def tiny_checkpoint(small_dataset, tmp_path_factory):
+    out = tmp_path_factory.mktemp("ckpt") / "tiny.pt"
+    train_policy(small_dataset, out, "rgbd", None, QUICK, TINY, progress=False)
+    return out
+
+
+def test_training_resumes_from_its_checkpoint(small_dataset, tiny_checkpoint, tmp_path):
+    """A finished run stays finished; a longer run on the same file continues from its step."""
+    ckpt = torch.load(tiny_checkpoint, weights_only=False)
+    assert ckpt["state"]["complete"] and ckpt["state"]["step"] == 3
+    out = tmp_path / "resume.pt"
+    out.write_bytes(tiny_checkpoint.read_bytes())
+    longer = dataclasses.replace(QUICK, steps=5)
+    state = train_policy(small_dataset, out, "rgbd", None, longer, TINY, progress=False)
+    assert state["step"] == 3  # complete runs are not retrained
+    torch.save({**ckpt, "state": {**ckpt["state"], "complete": False}}, out)
+    state = train_policy(small_dataset, out, "rgbd", None, longer, TINY, progress=False)
+    assert state["step"] == 5
+    assert torch.load(out, weights_only=False)["state"]["complete"]
+
+
+def test_predict_checks_its_inputs(tiny_checkpoint):
+    """Wrong channels, dtype or depth shape, or no depth for rgbd, get errors; other sizes are resized."""
+    model = load_policy(tiny_checkpoint)
+    rgb = np.zeros((6, 128, 128, 3), np.uint8)
+    depth = np.full((6, 128, 128), 1.5, np.float32)
+    pred = predict(model, rgb, depth)
+    assert pred.joints.shape == (6, 7) and pred.gripper.shape == (6,)
+    with pytest.raises(InvalidArgumentError, match="needs a depth video"):
+        predict(model, rgb)
+    with pytest.raises(InvalidArgumentError, match=r"\(N, H, W, 3\)"):
+        predict(model, rgb[..., :1], depth)
+    with pytest.raises(InvalidArgumentError, match="uint8"):
+        predict(model, rgb.astype(np.float32), depth)
+    with pytest.raises(InvalidArgumentError, match="depth video is"):
+        predict(model, rgb, depth[:3])
+    with pytest.warns(UserWarning, match="resizing"):
+        small = predict(model, np.zeros((6, 64, 64, 3), np.uint8), np.ones((6, 64, 64), np.float32))
+    assert small.joints.shape == (6, 7)
+
+
+def test_bad_checkpoints_are_named(tmp_path, tiny_checkpoint):
+    """A missing, corrupt, foreign or mismatched checkpoint gets an error naming the file."""
+    with pytest.raises(CheckpointError, match="no policy checkpoint"):
+        load_policy(tmp_path / "none.pt")
+    junk = tmp_path / "junk.pt"
+    junk.write_bytes(b"\x00not a checkpoint")
+    with pytest.raises(CheckpointError, match=r"junk\.pt"):
+        load_policy(junk)
+    other = tmp_path / "other.pt"
+    torch.save({"schema": "something/else"}, other)
+    with pytest.raises(CheckpointError, match="not a d2a-bench policy"):
+        load_policy(other)
+    ckpt = torch.load(tiny_checkpoint, weights_only=False)
+    ckpt["policy_config"] = {**ckpt["policy_config"], "dim": 32}
+    torch.save(ckpt, other)
+    with pytest.raises(CheckpointError, match="does not match"):
+        load_policy(other)
