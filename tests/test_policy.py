@@ -49,7 +49,8 @@ def test_augmentations_keep_shapes_and_ranges(small_dataset):
     """Augmented clips keep their shapes and value ranges, and do change the pixels."""
     data = load_episodes(small_dataset, _depth())
     rng = np.random.default_rng(0)
-    batch = sample_clips(data, 4, 8, rng)
+    *batch, t0 = sample_clips(data, 4, 8, rng)
+    assert t0.shape == (4,) and int(t0.max()) <= data.rgb.shape[1] - 8
     out = augment_clip(*batch, np.random.default_rng(3))
     for a, b in zip(batch, out, strict=True):
         assert a.shape == b.shape

@@ -52,11 +52,12 @@ def load_episodes(root: Path, depth: DepthConfig, limit: int | None = None) -> E
 
 def sample_clips(
     data: EpisodeArrays, batch: int, frames: int, rng: np.random.Generator
-) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
     """A batch of clips.
 
     Returns:
-        rgb (B, T, 3, H, W) in [0, 1], depth (B, T, 1, H, W), joints (B, T, 7), gripper (B, T).
+        rgb (B, T, 3, H, W) in [0, 1], depth (B, T, 1, H, W), joints (B, T, 7), gripper (B, T),
+        and each clip's first frame index in its episode (B,).
     """
     e = rng.integers(0, data.rgb.shape[0], batch)
     n = data.rgb.shape[1]
@@ -66,7 +67,7 @@ def sample_clips(
     depth = torch.from_numpy(data.depth[e[:, None], idx].astype(np.float32))[:, :, None]
     joints = torch.from_numpy(data.joints[e[:, None], idx])
     gripper = torch.from_numpy(data.gripper[e[:, None], idx])
-    return rgb, depth, joints, gripper
+    return rgb, depth, joints, gripper, torch.from_numpy(start)
 
 
 def _blur(x: torch.Tensor, sigma: float) -> torch.Tensor:

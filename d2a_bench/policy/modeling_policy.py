@@ -35,14 +35,18 @@ class ModalityEncoder(nn.Module):
         self.spatial = nn.ModuleList(_layer(cfg) for _ in range(cfg.spatial_layers))
         self.temporal = nn.ModuleList(_layer(cfg) for _ in range(cfg.temporal_layers))
 
-    def forward(self, z: torch.Tensor) -> torch.Tensor:
+    def forward(self, z: torch.Tensor, t0: torch.Tensor) -> torch.Tensor:
         b, t = z.shape[:2]
         x = self.patch(z.flatten(0, 1)).flatten(2).transpose(1, 2)  # (B*T, S, D)
         x = x + self.spatial_pos
         for layer in self.spatial:
             x = layer(x)
         s, d = x.shape[1:]
-        x = x.view(b, t, s, d).transpose(1, 2).reshape(b * s, t, d) + self.temporal_pos[:, :t]
+        # Temporal positions are the frames' indices in the episode, so clips cut
+        # from anywhere in training cover every position a full video uses.
+        pos = self.temporal_pos[0, t0[:, None] + torch.arange(t)]  # (B, T, D)
+        x = x.view(b, t, s, d).transpose(1, 2) + pos[:, None]
+        x = x.reshape(b * s, t, d)
         for layer in self.temporal:
             x = layer(x)
         return x.view(b, s, t, d).transpose(1, 2)  # (B, T, S, D)
@@ -140,12 +144,19 @@ class MultimodalPolicy(nn.Module):
             z = self.autoencoder.encode(frames.flatten(0, 1))
         return z.view(b, t, *z.shape[1:])
 
-    def forward(self, rgb: torch.Tensor, depth: torch.Tensor | None = None) -> torch.Tensor:
-        a = self.rgb(self._latents(rgb))
+    def forward(
+        self, rgb: torch.Tensor, depth: torch.Tensor | None = None, t0: torch.Tensor | None = None
+    ) -> torch.Tensor:
+        """``t0``: (B,) index of each clip's first frame in its episode (0 for whole videos)."""
+        if t0 is None:
+            t0 = torch.zeros(rgb.shape[0], dtype=torch.long)
+        if int(t0.max()) + rgb.shape[1] > self.config.max_frames:
+            raise ValueError(f"the policy handles at most {self.config.max_frames} frames")
+        a = self.rgb(self._latents(rgb), t0)
         if self.depth is not None:
             if depth is None:
                 raise ValueError("the rgbd policy needs a depth video")
-            b = self.depth(self._latents(depth.expand(-1, -1, 3, -1, -1)))
+            b = self.depth(self._latents(depth.expand(-1, -1, 3, -1, -1)), t0)
             for to_a, to_b in zip(self.rgb_from_depth, self.depth_from_rgb, strict=True):
                 a, b = to_a(a, b), to_b(b, a)
             a = a + b

@@ -176,12 +176,12 @@ def train_policy(
     bar = tqdm(total=train.steps, initial=state["step"], desc=f"policy {variant}", disable=not progress)
     running = None
     while state["step"] < train.steps:
-        rgb, dep, joints, grip = sample_clips(data, train.batch, train.clip_frames, rng)
+        rgb, dep, joints, grip, t0 = sample_clips(data, train.batch, train.clip_frames, rng)
         if train.augment:
             rgb, dep, joints, grip = augment_clip(rgb, dep, joints, grip, rng)
         for group in opt.param_groups:
             group["lr"] = _lr(state["step"], train.steps, train.lr, train.warmup_steps)
-        out_t = model(rgb, dep if cfg.uses_depth else None)
+        out_t = model(rgb, dep if cfg.uses_depth else None, t0)
         target = (joints - model.joint_mean) / model.joint_std
         loss = F.l1_loss(out_t[..., :7], target) + train.gripper_weight * F.binary_cross_entropy_with_logits(
             out_t[..., 7], grip

@@ -1,0 +1,49 @@
+"""Model cards for policy checkpoints, written from what the checkpoint recorded."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import torch
+
+
+def _ranges(seeds: list[int]) -> str:
+    """Seeds as runs of consecutive values: "0..299, 500000..500099"."""
+    runs: list[list[int]] = []
+    for s in sorted(seeds):
+        if runs and s == runs[-1][1] + 1:
+            runs[-1][1] = s
+        else:
+            runs.append([s, s])
+    return ", ".join(f"{a}..{b}" if a != b else f"{a}" for a, b in runs) or "none"
+
+
+def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = None) -> str:
+    """Markdown: the training command, data seeds, steps, wall time and validation figures."""
+    ckpt = torch.load(checkpoint, map_location="cpu", weights_only=False)
+    state, cfg, train = ckpt["state"], ckpt["policy_config"], ckpt["train_config"]
+    params = sum(v.numel() for v in ckpt["model"].values())
+    vals = [e for e in state["log"] if "joint_mae_rad" in e]
+    lines = [
+        f"# Policy checkpoint `{checkpoint.name}` ({cfg['variant']})",
+        "",
+        f"- command: `{command}`",
+        f"- training episodes: {len(ckpt['train_seeds'])} (seeds {_ranges(ckpt['train_seeds'])})",
+        f"- validation episodes (held out): {len(ckpt['val_seeds'])} (seeds {_ranges(ckpt['val_seeds'])})",
+        f"- autoencoder steps: {train['ae_steps']} (batch {train['ae_batch']} frames of each modality)",
+        f"- policy steps: {state['step']} of {train['steps']} (batch {train['batch']} clips of "
+        f"{train['clip_frames']} frames), complete: {state.get('complete', False)}",
+        f"- wall time: {state['wall_s'] / 60:.1f} min on 2 CPU cores",
+        f"- parameters: {params / 1e6:.2f} M",
+        "",
+        "## Validation (held-out episodes, whole 49-frame videos)",
+        "",
+        "| step | joint MAE [rad] | gripper accuracy |",
+        "|---|---|---|",
+        *[f"| {e['step']} | {e['joint_mae_rad']:.4f} | {e['gripper_acc']:.3f} |" for e in vals],
+        "",
+    ]
+    for key, value in (extra or {}).items():
+        lines += [f"## {key}", "", str(value), ""]
+    return "\n".join(lines)
