@@ -72,15 +72,15 @@ def tiny_checkpoint(small_dataset, tmp_path_factory):
 
 
 def test_training_resumes_from_its_checkpoint(small_dataset, tiny_checkpoint, tmp_path):
-    """A finished run stays finished; a longer run on the same file continues from its step."""
+    """A finished run is left alone; an interrupted one resumes at its step; more steps extend it."""
     ckpt = torch.load(tiny_checkpoint, weights_only=False)
     assert ckpt["state"]["complete"] and ckpt["state"]["step"] == 3
     out = tmp_path / "resume.pt"
     out.write_bytes(tiny_checkpoint.read_bytes())
+    assert train_policy(small_dataset, out, "rgbd", None, QUICK, TINY, progress=False)["step"] == 3
+    torch.save({**ckpt, "state": {**ckpt["state"], "step": 2, "complete": False}}, out)  # killed at step 2
+    assert train_policy(small_dataset, out, "rgbd", None, QUICK, TINY, progress=False)["step"] == 3
     longer = dataclasses.replace(QUICK, steps=5)
-    state = train_policy(small_dataset, out, "rgbd", None, longer, TINY, progress=False)
-    assert state["step"] == 3  # complete runs are not retrained
-    torch.save({**ckpt, "state": {**ckpt["state"], "complete": False}}, out)
     state = train_policy(small_dataset, out, "rgbd", None, longer, TINY, progress=False)
     assert state["step"] == 5
     assert torch.load(out, weights_only=False)["state"]["complete"]

@@ -41,9 +41,20 @@ class CheckpointError(D2AError):
     """A policy checkpoint is missing, corrupt, or from another version."""
 
 
-def load_policy(path: str | Path) -> MultimodalPolicy:
-    """A trained policy from a checkpoint file (``train-policy``'s output)."""
-    path = Path(path)
+SHIPPED_DIR = Path(__file__).resolve().parent / "checkpoints"
+"""Where the shipped ``rgbd.pt`` and ``rgb.pt`` live, each with a model card beside it."""
+
+
+def resolve_policy(name_or_path: str | Path) -> Path:
+    """``rgbd`` / ``rgb`` name the shipped checkpoints; anything else is a path."""
+    if str(name_or_path) in ("rgbd", "rgb"):
+        return SHIPPED_DIR / f"{name_or_path}.pt"
+    return Path(name_or_path)
+
+
+def load_policy(name_or_path: str | Path) -> MultimodalPolicy:
+    """A trained policy: a shipped one by name (``rgbd``, ``rgb``) or a checkpoint file."""
+    path = resolve_policy(name_or_path)
     if not path.is_file():
         raise CheckpointError(f"no policy checkpoint at {path}")
     try:

@@ -78,7 +78,8 @@ def train_policy(
 
     Args:
         data_dir: A dataset from ``d2a-bench generate`` (training episodes).
-        out: Checkpoint file; an unfinished one there is resumed.
+        out: Checkpoint file; an unfinished one there is resumed, and a finished
+            one is trained further when ``train.steps`` exceeds its steps.
         variant: ``rgbd`` or ``rgb``.
         val_dir: A dataset of held-out episodes (never trained on).
         train: Training settings.
@@ -143,6 +144,8 @@ def train_policy(
             },
         )
 
+    if state.get("complete") and state["stage"] == "policy" and state["step"] < train.steps:
+        state["complete"] = False  # asked for more steps: extend the finished run
     if state.get("complete"):
         return state
     started = time.monotonic() - state["wall_s"]
@@ -210,3 +213,12 @@ def train_policy(
     checkpoint(complete=True)
     (out.with_suffix(".log.json")).write_text(json.dumps(state["log"], indent=1))
     return state
+
+
+def export_release(checkpoint: Path, release: Path) -> Path:
+    """A small copy of a finished checkpoint for shipping: weights, configs and logs, no optimizer."""
+    ckpt = torch.load(checkpoint, map_location="cpu", weights_only=False)
+    keep = ("schema", "policy_config", "train_config", "model", "state", "train_seeds", "val_seeds")
+    release.parent.mkdir(parents=True, exist_ok=True)
+    save_checkpoint(release, {k: ckpt[k] for k in keep})
+    return release
