@@ -37,7 +37,7 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         f"- wall time: {state['wall_s'] / 60:.1f} min on 2 CPU cores",
         f"- parameters: {params / 1e6:.2f} M",
         "",
-        "## Validation (held-out episodes, whole 49-frame videos)",
+        f"## Validation during training (the first {train['val_episodes']} held-out episodes, whole videos)",
         "",
         "| step | joint MAE [rad] | gripper accuracy |",
         "|---|---|---|",
