@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test check lint bench clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -27,6 +27,9 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
+check: $(STAMP)
+	$(BIN)/d2a-bench check --suite smoke --workers 2 --out d2a_check/smoke
+
 lint: $(STAMP)
 	$(BIN)/ruff check d2a_bench tests benchmarks
 	$(BIN)/ruff format --check d2a_bench tests benchmarks
@@ -37,4 +40,4 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_expert.py
 
 clean:
-	rm -rf $(VENV) demo_out build dist
+	rm -rf $(VENV) demo_out d2a_check build dist

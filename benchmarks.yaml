@@ -1,25 +1,32 @@
-# d2a-bench benchmark suites and CI regression floors.
+# d2a-bench benchmark suites and CI regression bounds.
 #
 # A suite is a fixed list of cases: episode i of a suite uses seed `seed + i` of
 # `env`. Suite seeds start at 1,000,000 so they never overlap the seeds of
 # training datasets (`d2a-bench generate --seed S` with small S). Commands that
-# take `--suite NAME` (export-cases, evaluate, check) read this file; `floors`
-# give the least success rate per method that `d2a-bench check` accepts (filled
-# in as methods arrive).
+# take `--suite NAME` (export-cases, evaluate, check) read this file.
+#
+# `methods` lists what `d2a-bench check --suite NAME` runs, each with bounds on
+# its success rate (`min_success`, `max_success`, in [0, 1]) and optional
+# `options` (the `--method-option` pairs). `check` exits non-zero naming the
+# method and its figures when a bound is broken. Bounds are set from measured
+# runs, with room for run-to-run noise (see the README's figures).
 schema: d2a-bench/benchmarks/1
 suites:
   smoke:
     env: D2A-PickPlace-v0
     seed: 1000000
     episodes: 10
-    floors: {}
+    methods:
+      oracle: {min_success: 0.7}        # upper bound: ground-truth video
+      first-frame: {max_success: 0.1}   # lower bound: nothing moves
   standard:
     env: D2A-PickPlace-v0
     seed: 2000000
     episodes: 100
-    floors: {}
+    methods:
+      oracle: {min_success: 0.8}
+      first-frame: {max_success: 0.05}
   standard-320:
     env: D2A-PickPlace-320-v0
     seed: 2000000
     episodes: 100
-    floors: {}

@@ -43,17 +43,8 @@ def _preview(args: argparse.Namespace) -> int:
 
 def _export_cases(args: argparse.Namespace) -> int:
     from d2a_bench.cases.export import export_cases
-    from d2a_bench.suites import get_suite
 
-    if args.suite:
-        if args.episodes is not None or args.seed is not None:
-            raise InvalidArgumentError("give either --suite or --episodes/--seed, not both")
-        suite = get_suite(args.suite, args.benchmarks)
-        env_id, episodes, seed = suite.env_id, suite.episodes, suite.seed
-    else:
-        if args.episodes is None:
-            raise InvalidArgumentError("give --suite NAME or --episodes N [--seed S]")
-        env_id, episodes, seed = args.env, args.episodes, args.seed or 0
+    env_id, episodes, seed = _cases_from(args)
     index = export_cases(
         env_id, episodes, seed, Path(args.out), args.format, suite=args.suite, workers=args.workers
     )
@@ -89,6 +80,77 @@ def _train_policy(args: argparse.Namespace) -> int:
         f"{args.out}: {args.variant} policy, {state['step']} steps, {state['wall_s'] / 60:.1f} min{figures}"
     )
     return 0
+
+
+def _method_options(pairs: list[str] | None) -> dict[str, str]:
+    options = {}
+    for pair in pairs or []:
+        key, sep, value = pair.partition("=")
+        if not sep or not key:
+            raise InvalidArgumentError(f"--method-option takes KEY=VALUE, got {pair!r}")
+        options[key.replace("-", "_")] = value
+    return options
+
+
+def _cases_from(args: argparse.Namespace) -> tuple[str, int, int]:
+    """(env id, episodes, seed) from --suite or --episodes/--seed/--env."""
+    from d2a_bench.suites import get_suite
+
+    if args.suite:
+        if args.episodes is not None or args.seed is not None:
+            raise InvalidArgumentError("give either --suite or --episodes/--seed, not both")
+        suite = get_suite(args.suite, args.benchmarks)
+        return suite.env_id, suite.episodes, suite.seed
+    if args.episodes is None:
+        raise InvalidArgumentError("give --suite NAME or --episodes N [--seed S]")
+    return args.env, args.episodes, args.seed or 0
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from d2a_bench.evaluation.runner import evaluate
+
+    env_id, episodes, seed = _cases_from(args)
+    options = _method_options(args.method_option)
+    if args.videos:
+        options["videos"] = args.videos
+    doc = evaluate(
+        args.method,
+        Path(args.out),
+        env_id=env_id,
+        episodes=episodes,
+        seed=seed,
+        suite=args.suite,
+        method_options=options,
+        policy=args.policy,
+        workers=args.workers,
+        force=args.force,
+    )
+    print((Path(args.out) / "results.md").read_text())
+    errors = f"; {doc['n_errors']} case(s) errored (see results.json)" if doc["n_errors"] else ""
+    print(f"wrote {args.out}/results.json, results.md, results.png{errors}")
+    return 0
+
+
+def _report(args: argparse.Namespace) -> int:
+    from d2a_bench.evaluation.report import merge_report
+
+    print(merge_report([Path(d) for d in args.dirs], Path(args.out) if args.out else None))
+    return 0
+
+
+def _check(args: argparse.Namespace) -> int:
+    from d2a_bench.evaluation.check import run_check
+
+    out = Path(args.out) if args.out else Path("d2a_check") / args.suite
+    results = run_check(args.suite, out, benchmarks=args.benchmarks, workers=args.workers)
+    broken = [r for r in results if r.broken]
+    for r in results:
+        status = f"BROKEN ({r.broken})" if r.broken else "ok"
+        print(
+            f"{args.suite} {r.method}: success {100 * r.success_rate:.1f} % over {r.n_cases} cases "
+            f"({r.n_errors} errored): {status}"
+        )
+    return 1 if broken else 0
 
 
 def _envs(args: argparse.Namespace) -> int:
@@ -150,6 +212,37 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ae-steps", type=int, help="autoencoder steps (default: TrainConfig.ae_steps)")
     p.add_argument("--autoencoder-from", help="reuse the autoencoder of this checkpoint (skips stage 1)")
     p.set_defaults(run=_train_policy)
+
+    p = sub.add_parser("evaluate", help="score a method: generate, regress joints, replay, measure")
+    p.add_argument("--method", required=True, help="oracle, first-frame, external, or an installed plugin")
+    p.add_argument("--suite", help="a suite of benchmarks.yaml (smoke, standard, ...)")
+    p.add_argument("--benchmarks", help="benchmarks file (default: the shipped benchmarks.yaml)")
+    p.add_argument("--env", default="D2A-PickPlace-v0", help="env id, with --episodes")
+    p.add_argument("--episodes", type=int, help="number of cases N, instead of --suite")
+    p.add_argument("--seed", type=int, help="case i replays seed S + i (default 0)")
+    p.add_argument("--out", required=True, help="results folder (created; a re-run resumes it)")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument(
+        "--policy", help="rgbd, rgb or a checkpoint file (default: rgbd for methods with depth, else rgb)"
+    )
+    p.add_argument("--videos", help="for --method external: one folder per case id (see FORMAT.md)")
+    p.add_argument(
+        "--method-option", action="append", metavar="KEY=VALUE", help="passed to the method (repeatable)"
+    )
+    p.add_argument("--force", action="store_true", help="regenerate videos even when cached")
+    p.set_defaults(run=_evaluate)
+
+    p = sub.add_parser("report", help="merge evaluation runs into one table, plot and paired comparison")
+    p.add_argument("dirs", nargs="+", help="results folders of d2a-bench evaluate")
+    p.add_argument("--out", help="write report.md, report.png and report.json here")
+    p.set_defaults(run=_report)
+
+    p = sub.add_parser("check", help="run a suite's methods; exit 1 when a success-rate bound is broken")
+    p.add_argument("--suite", required=True)
+    p.add_argument("--benchmarks", help="benchmarks file (default: the shipped benchmarks.yaml)")
+    p.add_argument("--out", help="where the runs go (default d2a_check/SUITE); a re-run reuses them")
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.set_defaults(run=_check)
 
     p = sub.add_parser("envs", help="list the registered env ids")
     p.set_defaults(run=_envs)

@@ -68,6 +68,9 @@ class Episode:
     depth_far_m: float
     sim_diverged: bool
     versions: dict[str, str] = field(default_factory=dict)
+    background: NDArray[np.bool_] | None = None
+    """(N, H, W) pixels showing the static scene (no robot, no object), when recorded live;
+    datasets do not store it (the evaluator uses it for background-only flicker)."""
 
     @property
     def n_frames(self) -> int:

@@ -48,6 +48,8 @@ def run_indexed(
     desc: str,
     total: int | None = None,
     progress: bool = True,
+    postfix: Callable[[T], str] | None = None,
+    unit: str = "ep",
 ) -> Iterator[T]:
     """Yields ``fn(i)`` for each index as it finishes (in any order).
 
@@ -60,13 +62,15 @@ def run_indexed(
         desc: Progress bar label.
         total: Bar length when some indices were done before (resume).
         progress: Show the bar.
+        postfix: Called with each result; what it returns is shown after the bar.
+        unit: What one index is, for the bar.
     """
     total = len(indices) if total is None else total
     bar = tqdm(
         total=total,
         initial=total - len(indices),
         desc=desc,
-        unit="ep",
+        unit=unit,
         disable=not progress,
         dynamic_ncols=True,
     )
@@ -77,7 +81,10 @@ def run_indexed(
             _init(env_id, args)
             try:
                 for i in indices:
-                    yield fn(i)
+                    result = fn(i)
+                    if postfix is not None:
+                        bar.set_postfix_str(postfix(result), refresh=False)
+                    yield result
                     bar.update()
             finally:
                 _close()
@@ -85,6 +92,8 @@ def run_indexed(
             ctx = mp.get_context("spawn")
             with ctx.Pool(min(workers, len(indices)), _init, (env_id, args)) as pool:
                 for result in pool.imap_unordered(fn, indices):
+                    if postfix is not None:
+                        bar.set_postfix_str(postfix(result), refresh=False)
                     yield result
                     bar.update()
     finally:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gymnasium
 import numpy as np
+from numpy.typing import NDArray
 
 from d2a_bench.camera import project
 from d2a_bench.checks import check_seed
@@ -37,10 +38,18 @@ def record_episode(env: gymnasium.Env, seed: int, expert: PickPlaceExpert | None
     expert.reset()
     layout = base.layout
     obj_geoms = np.asarray(base.ids.slot_geoms[0])
+    # Geoms welded to the world (table, floor) are the static background.
+    model = base.model
+    static = np.flatnonzero(model.body_weldid[model.geom_bodyid] == 0)
+
+    def segment() -> tuple[NDArray[np.bool_], NDArray[np.bool_]]:
+        ids = base.object_geom_ids()
+        return np.isin(ids, obj_geoms), (ids < 0) | np.isin(ids, static)
 
     frames = [obs]
     infos = [info]
-    masks = [np.isin(base.object_geom_ids(), obj_geoms)]
+    first_mask, first_bg = segment()
+    masks, backgrounds = [first_mask], [first_bg]
     gripper = [0.0]
     actions = []
     phases = []
@@ -51,7 +60,9 @@ def record_episode(env: gymnasium.Env, seed: int, expert: PickPlaceExpert | None
         actions.append(action)
         frames.append(obs)
         infos.append(info)
-        masks.append(np.isin(base.object_geom_ids(), obj_geoms))
+        mask_t, bg_t = segment()
+        masks.append(mask_t)
+        backgrounds.append(bg_t)
         gripper.append(float(action[7]))
         if terminated:  # diverged: the rest of the episode repeats the last good frame
             break
@@ -60,6 +71,7 @@ def record_episode(env: gymnasium.Env, seed: int, expert: PickPlaceExpert | None
         frames.append(frames[-1])
         infos.append(infos[-1])
         masks.append(masks[-1])
+        backgrounds.append(backgrounds[-1])
         gripper.append(gripper[-1])
         actions.append(actions[-1])
         phases.append(phases[-1])
@@ -106,4 +118,5 @@ def record_episode(env: gymnasium.Env, seed: int, expert: PickPlaceExpert | None
         depth_far_m=cfg.depth.far_m,
         sim_diverged=diverged,
         versions=versions(),
+        background=np.stack(backgrounds),
     )

@@ -16,6 +16,24 @@ SCHEMA = "d2a-bench/benchmarks/1"
 
 
 @dataclass(frozen=True)
+class Bounds:
+    """What ``d2a-bench check`` accepts of one method's success rate on a suite."""
+
+    min_success: float | None = None
+    max_success: float | None = None
+    options: tuple[tuple[str, str], ...] = ()
+    """``--method-option`` pairs the check runs the method with."""
+
+    def broken_by(self, success_rate: float) -> str | None:
+        """Why ``success_rate`` breaks these bounds, or None."""
+        if self.min_success is not None and success_rate < self.min_success:
+            return f"success {success_rate:.3f} < min_success {self.min_success:.3f}"
+        if self.max_success is not None and success_rate > self.max_success:
+            return f"success {success_rate:.3f} > max_success {self.max_success:.3f}"
+        return None
+
+
+@dataclass(frozen=True)
 class Suite:
     """Case i of a suite replays seed ``seed + i`` of ``env_id``."""
 
@@ -23,8 +41,8 @@ class Suite:
     env_id: str
     seed: int
     episodes: int
-    floors: dict[str, float]
-    """Least success rate per method that ``d2a-bench check`` accepts."""
+    methods: dict[str, Bounds]
+    """The methods ``d2a-bench check`` runs on this suite, with their bounds."""
 
 
 def load_suites(path: str | Path | None = None) -> dict[str, Suite]:
@@ -45,9 +63,23 @@ def load_suites(path: str | Path | None = None) -> dict[str, Suite]:
     suites = {}
     for name in section.names():
         sec = section.section(name)
-        floors_sec = sec.section("floors")
-        floors = {m: floors_sec.number(m) for m in floors_sec.names()}
-        suite = Suite(name, sec.text("env"), sec.integer("seed"), sec.integer("episodes", minimum=1), floors)
+        methods = {}
+        methods_sec = sec.section("methods") if "methods" in sec else None
+        for method in methods_sec.names() if methods_sec else []:
+            assert methods_sec is not None
+            m = methods_sec.section(method)
+            low, high = m.raw("min_success", None), m.raw("max_success", None)
+            bounds = Bounds(
+                None if low is None else m.number("min_success"),
+                None if high is None else m.number("max_success"),
+                tuple((str(k), str(v)) for k, v in (m.raw("options", {}) or {}).items()),
+            )
+            for key, value in (("min_success", bounds.min_success), ("max_success", bounds.max_success)):
+                if value is not None and not 0.0 <= value <= 1.0:
+                    raise m.fail(key, f"must be a success rate in [0, 1], got {value}")
+            m.close()
+            methods[method] = bounds
+        suite = Suite(name, sec.text("env"), sec.integer("seed"), sec.integer("episodes", minimum=1), methods)
         sec.close()
         get_env_config(suite.env_id)  # unknown env ids fail here, listing the known ones
         suites[name] = suite

@@ -123,8 +123,7 @@ def test_export_cases_cli_with_a_suite(tmp_path, capsys):
     """--suite reads its env, seed and size from a benchmarks file; mixing it with --episodes is refused."""
     bench = tmp_path / "b.yaml"
     bench.write_text(
-        "schema: d2a-bench/benchmarks/1\n"
-        "suites:\n  tiny: {env: D2A-PickPlace-v0, seed: 7000, episodes: 1, floors: {}}\n"
+        "schema: d2a-bench/benchmarks/1\nsuites:\n  tiny: {env: D2A-PickPlace-v0, seed: 7000, episodes: 1}\n"
     )
     out = tmp_path / "c"
     assert main(["export-cases", "--suite", "tiny", "--benchmarks", str(bench), "--out", str(out)]) == 0

@@ -12,7 +12,7 @@ from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.policy.configuration_policy import AutoencoderConfig, PolicyConfig, TrainConfig
 from d2a_bench.policy.data import augment_clip, load_episodes, sample_clips
 from d2a_bench.policy.inference import CheckpointError, load_policy, predict
-from d2a_bench.policy.modeling_policy import MultimodalPolicy
+from d2a_bench.policy.modeling_policy import GRIPPER, OUTPUTS, MultimodalPolicy
 from d2a_bench.policy.training import train_policy
 
 TINY = PolicyConfig(
@@ -41,8 +41,24 @@ def test_network_maps_clips_to_per_frame_outputs(variant):
     model = MultimodalPolicy(dataclasses.replace(TINY, variant=variant))
     rgb, depth = torch.rand(2, 5, 3, 128, 128), torch.rand(2, 5, 1, 128, 128)
     out = model(rgb, depth if variant == "rgbd" else None)
-    assert out.shape == (2, 5, 8)
+    assert out.shape == (2, 5, OUTPUTS)
     assert (model.depth is None) == (variant == "rgb")
+
+
+def test_wrist_angle_is_unwrapped_along_the_video():
+    """Targets -> joints recovers a wrist that turns past 90 degrees, which one frame cannot tell."""
+    model = MultimodalPolicy(TINY)
+    t = torch.linspace(0, 1, 49)
+    joints = torch.zeros(1, 49, 7)
+    joints[..., 0] = 0.3 * t
+    joints[..., 6] = -1.9 * torch.sin(t * 2.5)  # 0 -> -1.9 rad and back to about -1.1
+    out = torch.zeros(1, 49, OUTPUTS)
+    out[..., :GRIPPER] = model.targets(joints)
+    assert torch.allclose(model.joints(out), joints, atol=1e-5)
+    # The same frames turned by pi look alike and give the same targets.
+    turned = joints.clone()
+    turned[..., 6] += torch.pi
+    assert torch.allclose(model.targets(turned), model.targets(joints), atol=1e-5)
 
 
 def test_augmentations_keep_shapes_and_ranges(small_dataset):

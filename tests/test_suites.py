@@ -25,8 +25,6 @@ def test_unknown_suite_lists_the_known_ones():
 def test_malformed_file_names_the_key(tmp_path):
     """A suite without a seed is reported with its key."""
     bad = tmp_path / "b.yaml"
-    bad.write_text(
-        "schema: d2a-bench/benchmarks/1\nsuites:\n  s: {env: D2A-PickPlace-v0, episodes: 2, floors: {}}\n"
-    )
+    bad.write_text("schema: d2a-bench/benchmarks/1\nsuites:\n  s: {env: D2A-PickPlace-v0, episodes: 2}\n")
     with pytest.raises(ConfigError, match=r"suites\.s\.seed"):
         load_suites(bad)

@@ -53,15 +53,22 @@ class ExpertConfig:
     retreat_height_m: float = 0.15
     """How far the hand rises after releasing [m]."""
     max_joint_speed_rad_s: float = 2.0
-    """Velocity limit of every arm joint in the IK [rad/s]."""
+    """Velocity limit of arm joints 1-6 in the IK [rad/s]."""
+    max_wrist_speed_rad_s: float = 2.6
+    """Velocity limit of joint 7, the wrist rotation (the Panda's datasheet value) [rad/s].
+
+    Turning the hand up to 90 degrees during the reach needs more than joints 1-6
+    may do; a slower wrist made the IK turn the hand with the shoulder and upper
+    arm instead (joint 1 and 3 swinging 0.8-1.1 rad in opposite directions), an
+    arm pose the policy could not read off the video."""
     posture_cost: float = 1e-2
     solver: str = "daqp"
 
     def __post_init__(self) -> None:
         if self.ik_iterations < 1:
             raise InvalidArgumentError(f"ik_iterations must be at least 1, got {self.ik_iterations}")
-        if self.max_joint_speed_rad_s <= 0:
-            raise InvalidArgumentError("max_joint_speed_rad_s must be positive")
+        if self.max_joint_speed_rad_s <= 0 or self.max_wrist_speed_rad_s <= 0:
+            raise InvalidArgumentError("max_joint_speed_rad_s and max_wrist_speed_rad_s must be positive")
 
 
 def phase_schedule(transitions: int) -> tuple[str, ...]:
@@ -129,7 +136,10 @@ class PickPlaceExpert:
         speed = self.config.max_joint_speed_rad_s
         self._limits = [
             mink.ConfigurationLimit(model),
-            mink.VelocityLimit(model, {name: speed for name in ARM_JOINTS}),
+            mink.VelocityLimit(
+                model,
+                {**{name: speed for name in ARM_JOINTS}, ARM_JOINTS[-1]: self.config.max_wrist_speed_rad_s},
+            ),
         ]
         self.schedule = phase_schedule(env.config.episode.frames - 1)
         self._frame = 0
@@ -179,7 +189,10 @@ class PickPlaceExpert:
             a, b = keyframes[previous], keyframes[phase]
             for k in range(1, n + 1):
                 s = _min_jerk(k / n)
-                phase_yaw = yaw * s if phase == "reach" else yaw
+                # The hand turns on a smoothstep, not min-jerk: its peak speed is
+                # 1.5x the mean instead of 1.9x, within the wrist's limit.
+                t = k / n
+                phase_yaw = yaw * t * t * (3 - 2 * t) if phase == "reach" else yaw
                 waypoints.append((a + (b - a) * s, phase_yaw))
             previous = phase
         self._waypoints = waypoints

@@ -40,6 +40,13 @@ class PolicyConfig:
     cross_layers: int = 1
     max_frames: int = 64
     dropout: float = 0.0
+    finetune_encoder: bool = True
+    """Train the policy's own copy of the autoencoder's encoder, initialised from it.
+
+    A frozen reconstruction latent keeps too little of the wrist's rotation (a
+    few pixels at 128x128): with it, joint 7 regressed towards its mean on
+    about one episode in five. The autoencoder itself stays as stage 1 left it.
+    """
     depth_near_m: float = 0.85
     depth_far_m: float = 2.0
     """Depth is clipped to [near, far] and scaled to [0, 1] before encoding."""

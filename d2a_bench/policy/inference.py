@@ -123,5 +123,6 @@ def predict(model: MultimodalPolicy, rgb: Any, depth_m: Any = None) -> JointPred
     with torch.no_grad():
         out = model(x, d)
     return JointPrediction(
-        joints=model.joints(out)[0].double().numpy(), gripper=torch.sigmoid(out[0, :, 7]).double().numpy()
+        joints=model.joints(out)[0].double().numpy(),
+        gripper=torch.sigmoid(model.gripper_logit(out)[0]).double().numpy(),
     )

@@ -1,19 +1,36 @@
 """The multimodal policy network, as Draw2Act describes it (Sec. III-E).
 
-RGB and depth frames are encoded to latents by the frame autoencoder (frozen),
+RGB and depth frames are encoded to latents by the frame autoencoder's encoder
+(by default a copy the policy fine-tunes, see ``PolicyConfig.finetune_encoder``),
 patch-embedded separately, processed by a spatial then a temporal transformer
 per modality, exchanged through a cross-attention block, summed, and decoded
 per frame by a ResNet-style head into 7 joint angles and the gripper state.
 The ``rgb`` variant drops the depth branch and the cross-attention.
+
+The wrist rotation (joint 7) is not regressed directly: the Panda hand looks
+the same turned by 180 degrees, so a single frame shows joint 7 only modulo
+pi (a block grasped near +-90 degrees of home is a coin toss, and the L1
+optimum between the two answers is wrong for both). The head predicts
+(cos 2q7, sin 2q7), which a frame does determine, and :meth:`MultimodalPolicy.joints`
+unwraps the angle along the video from its first frame, where the arm is at
+home (q7 within +-90 degrees of 0). Between two frames at 8 fps the wrist turns
+far less than 90 degrees, so the unwrapping is unique.
 """
 
 from __future__ import annotations
+
+import math
 
 import torch
 from torch import nn
 
 from d2a_bench.policy.configuration_policy import PolicyConfig
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
+
+OUTPUTS = 9
+"""Per frame: joints 1-6 (normalised), cos 2q7, sin 2q7, gripper logit."""
+GRIPPER = 8
+"""Index of the gripper logit in the output."""
 
 
 def _layer(cfg: PolicyConfig) -> nn.TransformerEncoderLayer:
@@ -90,7 +107,7 @@ class ResidualBlock(nn.Module):
 
 
 class JointDecoder(nn.Module):
-    """Per-frame ResNet-style head: a token grid (D, g, g) -> 7 joints + 1 gripper logit."""
+    """Per-frame ResNet-style head: a token grid (D, g, g) -> ``OUTPUTS`` numbers."""
 
     def __init__(self, cfg: PolicyConfig) -> None:
         super().__init__()
@@ -103,21 +120,22 @@ class JointDecoder(nn.Module):
             nn.Flatten(),
             nn.Linear(cfg.dim, cfg.dim),
             nn.SiLU(),
-            nn.Linear(cfg.dim, 8),
+            nn.Linear(cfg.dim, OUTPUTS),
         )
 
     def forward(self, tokens: torch.Tensor) -> torch.Tensor:
         b, t, _s, d = tokens.shape
         grid = tokens.reshape(b * t, self.grid, self.grid, d).permute(0, 3, 1, 2)
-        return self.net(grid).view(b, t, 8)
+        return self.net(grid).view(b, t, OUTPUTS)
 
 
 class MultimodalPolicy(nn.Module):
     """Videos to per-frame joints.
 
     Inputs: ``rgb`` (B, T, 3, H, W) in [0, 1]; ``depth`` (B, T, 1, H, W) relative
-    depth in [0, 1] (``rgbd`` only). Output: (B, T, 8): 7 normalised joint
-    angles (see ``joint_mean``/``joint_std``) and a gripper logit.
+    depth in [0, 1] (``rgbd`` only). Output: (B, T, ``OUTPUTS``): joints 1-6
+    normalised (see ``joint_mean``/``joint_std``), (cos 2q7, sin 2q7) and a
+    gripper logit; :meth:`joints` and :meth:`targets` convert to and from radians.
     """
 
     joint_mean: torch.Tensor
@@ -128,6 +146,7 @@ class MultimodalPolicy(nn.Module):
         self.config = cfg
         self.autoencoder = FrameAutoencoder(cfg.autoencoder)
         self.autoencoder.requires_grad_(False)
+        self.encoder = FrameAutoencoder(cfg.autoencoder).encoder if cfg.finetune_encoder else None
         self.rgb = ModalityEncoder(cfg)
         self.depth = ModalityEncoder(cfg) if cfg.uses_depth else None
         self.rgb_from_depth = nn.ModuleList(CrossAttention(cfg) for _ in range(cfg.cross_layers))
@@ -138,10 +157,18 @@ class MultimodalPolicy(nn.Module):
         self.register_buffer("joint_mean", torch.zeros(7))
         self.register_buffer("joint_std", torch.ones(7))
 
+    def init_encoder(self) -> None:
+        """Starts the policy's own encoder from the (trained) autoencoder's."""
+        if self.encoder is not None:
+            self.encoder.load_state_dict(self.autoencoder.encoder.state_dict())
+
     def _latents(self, frames: torch.Tensor) -> torch.Tensor:
         b, t = frames.shape[:2]
-        with torch.no_grad():
-            z = self.autoencoder.encode(frames.flatten(0, 1))
+        if self.encoder is not None:
+            z = self.encoder(frames.flatten(0, 1) * 2 - 1)  # FrameAutoencoder.encode's scaling
+        else:
+            with torch.no_grad():
+                z = self.autoencoder.encode(frames.flatten(0, 1))
         return z.view(b, t, *z.shape[1:])
 
     def forward(
@@ -162,6 +189,22 @@ class MultimodalPolicy(nn.Module):
             a = a + b
         return self.decoder(a)
 
+    def targets(self, joints: torch.Tensor) -> torch.Tensor:
+        """Joint angles [rad] (..., 7) -> the regression targets (..., 8) the head predicts."""
+        q7 = joints[..., 6]
+        normalised = (joints[..., :6] - self.joint_mean[:6]) / self.joint_std[:6]
+        return torch.cat([normalised, torch.cos(2 * q7)[..., None], torch.sin(2 * q7)[..., None]], -1)
+
     def joints(self, out: torch.Tensor) -> torch.Tensor:
-        """Joint angles [rad] from the network output."""
-        return out[..., :7] * self.joint_std + self.joint_mean
+        """Joint angles [rad] (B, T, 7) from the network output of whole videos (see the module doc)."""
+        arm = out[..., :6] * self.joint_std[:6] + self.joint_mean[:6]
+        wrapped = 0.5 * torch.atan2(out[..., 7], out[..., 6])  # q7 modulo pi, in (-pi/2, pi/2]
+        step = torch.diff(wrapped, dim=-1)
+        step = step - math.pi * torch.round(step / math.pi)
+        q7 = torch.cat([wrapped[..., :1], wrapped[..., :1] + torch.cumsum(step, -1)], -1)
+        return torch.cat([arm, q7[..., None]], -1)
+
+    @staticmethod
+    def gripper_logit(out: torch.Tensor) -> torch.Tensor:
+        """The gripper-closed logit (B, T) from the network output."""
+        return out[..., GRIPPER]

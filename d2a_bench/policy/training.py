@@ -2,7 +2,8 @@
 
 ``train_policy`` runs two stages: the autoencoder on single frames (RGB and
 depth alike, L1 reconstruction), then the policy on clips with the
-autoencoder frozen (L1 on normalised joints + BCE on the gripper command).
+autoencoder frozen and the policy's copy of its encoder trained with the rest
+(L1 on the head's joint targets + BCE on the gripper command).
 A checkpoint is written every ``checkpoint_every`` steps; calling it again
 with the same output resumes from the last one. Validation runs whole held-out
 episodes and reports mean absolute joint error [rad] and gripper accuracy.
@@ -25,9 +26,10 @@ from d2a_bench.config import DepthConfig
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.policy.configuration_policy import PolicyConfig, TrainConfig
 from d2a_bench.policy.data import EpisodeArrays, augment_clip, load_episodes, sample_clips
-from d2a_bench.policy.modeling_policy import MultimodalPolicy
+from d2a_bench.policy.modeling_policy import GRIPPER, MultimodalPolicy
 
-CHECKPOINT_SCHEMA = "d2a-bench/policy/1"
+CHECKPOINT_SCHEMA = "d2a-bench/policy/2"
+"""2: the head predicts (cos 2q7, sin 2q7) for the wrist (``modeling_policy``)."""
 
 
 def _lr(step: int, total: int, base: float, warmup: int) -> float:
@@ -48,7 +50,7 @@ def evaluate(model: MultimodalPolicy, data: EpisodeArrays, episodes: int | None 
             out = model(rgb, depth if model.config.uses_depth else None)
             joints = model.joints(out)[0].numpy()
             errs.append(np.abs(joints - data.joints[e]).mean(axis=0))
-            hits.append(((out[0, :, 7] > 0).numpy() == (data.gripper[e] > 0.5)).mean())
+            hits.append(((model.gripper_logit(out)[0] > 0).numpy() == (data.gripper[e] > 0.5)).mean())
     model.train()
     per_joint = np.mean(errs, axis=0)
     return {
@@ -112,7 +114,7 @@ def train_policy(
 
     if out.is_file():
         ckpt = torch.load(out, map_location="cpu", weights_only=False)
-        if ckpt.get("policy_config") != cfg.to_dict():
+        if ckpt.get("schema") != CHECKPOINT_SCHEMA or ckpt.get("policy_config") != cfg.to_dict():
             raise InvalidArgumentError(f"{out} was trained with another config; choose a new --out")
         model.load_state_dict(ckpt["model"])
         ae_opt.load_state_dict(ckpt["ae_optimizer"])
@@ -127,6 +129,7 @@ def train_policy(
         )
         state["stage"] = "policy"
         state["autoencoder_from"] = str(autoencoder_from)
+        model.init_encoder()
 
     def checkpoint(complete: bool = False) -> None:
         save_checkpoint(
@@ -175,6 +178,7 @@ def train_policy(
         bar.close()
         state.update(stage="policy", step=0, autoencoder_l1=loss.item() if train.ae_steps else None)
         model.autoencoder.requires_grad_(False)
+        model.init_encoder()
 
     bar = tqdm(total=train.steps, initial=state["step"], desc=f"policy {variant}", disable=not progress)
     running = None
@@ -185,9 +189,9 @@ def train_policy(
         for group in opt.param_groups:
             group["lr"] = _lr(state["step"], train.steps, train.lr, train.warmup_steps)
         out_t = model(rgb, dep if cfg.uses_depth else None, t0)
-        target = (joints - model.joint_mean) / model.joint_std
-        loss = F.l1_loss(out_t[..., :7], target) + train.gripper_weight * F.binary_cross_entropy_with_logits(
-            out_t[..., 7], grip
+        loss = F.l1_loss(out_t[..., :GRIPPER], model.targets(joints))
+        loss = loss + train.gripper_weight * F.binary_cross_entropy_with_logits(
+            model.gripper_logit(out_t), grip
         )
         opt.zero_grad()
         loss.backward()

@@ -1,0 +1,211 @@
+"""Scoring one case: method video -> policy -> replay -> metrics.
+
+Runs inside an evaluation worker (see :mod:`d2a_bench.evaluation.runner`);
+everything here is per case and returns a JSON-ready dict.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from d2a_bench.camera import relative_depth
+from d2a_bench.conditioning.case import Case
+from d2a_bench.episode import Episode
+from d2a_bench.errors import D2AError
+from d2a_bench.methods.base import MethodError, Video, VideoGenerator
+from d2a_bench.metrics.scores import (
+    motion_smoothness_linear,
+    psnr,
+    ssim,
+    temporal_flickering,
+    trajectory_l1_px,
+)
+from d2a_bench.metrics.tracker import track_object
+from d2a_bench.outdir import commit, temporary_sibling
+from d2a_bench.replay import Outcome, ReplayConfig, replay
+
+VIDEO_CACHE = "videos"
+
+
+def cache_key(method: VideoGenerator, case: Case, seed: int) -> str:
+    """A hash of everything that determines a method's video for a case."""
+    identity = {
+        "method": method.name,
+        "config": method.config(),
+        "env_id": case.env_id,
+        "seed": seed,
+        "n_frames": case.n_frames,
+        "size": [case.width, case.height],
+        "trajectory": np.round(case.trajectory, 4).tolist(),
+        "prompt": case.prompt,
+    }
+    return hashlib.sha256(json.dumps(identity, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _write_cached(folder: Path, video: Video, fps: float) -> None:
+    from d2a_bench.video import write_depth, write_mp4
+
+    tmp = temporary_sibling(folder)
+    write_mp4(tmp / "rgb.mp4", video.rgb, fps)
+    if video.depth_m is not None:
+        write_depth(tmp / "depth_mm.npz", video.depth_m)
+    commit(tmp, folder)
+
+
+def _read_cached(folder: Path) -> Video:
+    from d2a_bench.video import read_depth, read_mp4
+
+    depth = folder / "depth_mm.npz"
+    return Video(read_mp4(folder / "rgb.mp4"), read_depth(depth) if depth.is_file() else None)
+
+
+def obtain_video(
+    method: VideoGenerator, case: Case, seed: int, truth: Video, cache_root: Path, force: bool
+) -> tuple[Video, bool, float]:
+    """The method's video for the case, through the cache: (video, from_cache, generate seconds).
+
+    Every video is scored as it comes back from the cache's H.264 file (depth
+    stays lossless), so all methods meet the policy through the same codec;
+    ``external`` videos are read where they are.
+    """
+    start = time.perf_counter()
+    if method.name == "external":
+        video = method.generate(case)
+        video.check(case)
+        return video, False, time.perf_counter() - start
+    folder = cache_root / f"{case.case_id}-{cache_key(method, case, seed)}"
+    hit = (folder / "rgb.mp4").is_file() and not force
+    if not hit:
+        video = method.generate(case, truth if method.needs_ground_truth else None)
+        video.check(case)
+        if not method.outputs_depth:
+            video = Video(video.rgb)
+        if force and folder.exists():
+            import shutil
+
+            shutil.rmtree(folder)
+        _write_cached(folder, video, case.fps)
+    elapsed = time.perf_counter() - start
+    video = _read_cached(folder)
+    video.check(case)
+    return video, hit, elapsed
+
+
+@dataclass(frozen=True, eq=False)
+class Scored:
+    """One case's record and what the side-by-side picture needs."""
+
+    record: dict[str, Any]
+    video: Video | None = None
+    outcome: Outcome | None = None
+    joints: NDArray[np.float64] | None = None
+    """(N, 7) the policy's joint rows."""
+
+
+def _mean(x: NDArray[np.floating]) -> float:
+    return float(np.mean(x))
+
+
+def score_case(
+    index: int,
+    seed: int,
+    episode: Episode,
+    case: Case,
+    method: VideoGenerator,
+    policies: dict[str, Any],
+    policy_choice: str | None,
+    env: Any,
+    replay_config: ReplayConfig,
+    cache_root: Path,
+    force: bool,
+    consistency: dict[str, Any] | None = None,
+) -> Scored:
+    """Runs the whole pipeline on one case; any failure lands in the record's ``error``."""
+    from d2a_bench.policy.inference import predict
+
+    record: dict[str, Any] = {
+        "index": index,
+        "case_id": case.case_id,
+        "seed": seed,
+        "object": case.object_name,
+        "expert_success": episode.success,
+        "success": False,
+        "reason": None,
+        "error": None,
+        "traj_l1_px": None,
+        "timing_s": {},
+    }
+    truth = Video(episode.rgb, episode.depth_m)
+    try:
+        video, cached, gen_s = obtain_video(method, case, seed, truth, cache_root, force)
+    except (MethodError, D2AError, OSError, ValueError) as exc:
+        record["error"] = f"{type(exc).__name__}: {exc}"
+        record["reason"] = "error"
+        return Scored(record)
+    except Exception as exc:  # a plugin's own bug must not end the run
+        record["error"] = f"{method.name} raised {type(exc).__name__}: {exc}"
+        record["reason"] = "error"
+        return Scored(record)
+    record["cached_video"] = cached
+    record["timing_s"]["generate"] = gen_s
+
+    name = policy_choice or ("rgbd" if video.depth_m is not None else "rgb")
+    record["policy"] = name
+    model = policies[name]
+    start = time.perf_counter()
+    pred = predict(model, video.rgb, video.depth_m if model.config.uses_depth else None)
+    record["timing_s"]["policy"] = time.perf_counter() - start
+
+    start = time.perf_counter()
+    outcome = replay(env, seed, pred.joints, pred.gripper, replay_config)
+    record["timing_s"]["replay"] = time.perf_counter() - start
+    record.update(success=outcome.success, reason=outcome.reason, grasped=outcome.grasped)
+
+    start = time.perf_counter()
+    record.update(video_metrics(case, video, episode, consistency or {}))
+    record["replay_traj_l1_px"] = trajectory_l1_px(case.trajectory, outcome.object_px)
+    record["timing_s"]["metrics"] = time.perf_counter() - start
+    return Scored(record, video, outcome, pred.joints)
+
+
+def video_metrics(
+    case: Case, video: Video, episode: Episode, consistency: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """Trajectory and video-quality figures of a generated video against its case.
+
+    ``consistency`` maps column names to frame encoders (see
+    :mod:`d2a_bench.metrics.consistency`); a column whose encoder is None is None.
+    """
+    from d2a_bench.metrics.consistency import video_consistency
+
+    track = track_object(video.rgb, case.mask)
+    l1 = trajectory_l1_px(case.trajectory, track.points)
+    out: dict[str, Any] = {
+        "traj_l1_px": l1,
+        "traj_l1_norm": l1 / case.width,
+        "tracker_found": float(track.found.mean()),
+        "flicker": temporal_flickering(video.rgb),
+        "flicker_background": (
+            temporal_flickering(video.rgb, episode.background) if episode.background is not None else None
+        ),
+        "motion_smoothness_linear": motion_smoothness_linear(video.rgb),
+        "depth_ssim": None,
+        "depth_psnr_db": None,
+    }
+    for column, encode in (consistency or {}).items():
+        out[column] = None if encode is None else video_consistency(video.rgb, encode)
+    if video.depth_m is not None:
+        gen = relative_depth(video.depth_m, case.depth)
+        ref = relative_depth(episode.depth_m, case.depth)
+        out["depth_ssim"] = ssim(ref, gen, data_range=1.0)
+        value = psnr(ref, gen, data_range=1.0)
+        out["depth_psnr_db"] = value if np.isfinite(value) else None
+    return out

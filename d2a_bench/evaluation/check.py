@@ -1,0 +1,58 @@
+"""``d2a-bench check``: runs a suite's methods and compares their success rates with the bounds."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from d2a_bench.errors import InvalidArgumentError
+from d2a_bench.evaluation.runner import evaluate
+from d2a_bench.suites import get_suite
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    method: str
+    success_rate: float
+    n_cases: int
+    n_errors: int
+    broken: str | None
+    """Why a bound is broken, or None."""
+
+
+def run_check(
+    suite_name: str,
+    out: Path,
+    *,
+    benchmarks: str | Path | None = None,
+    workers: int = 1,
+    progress: bool = True,
+) -> list[CheckResult]:
+    """Evaluates every method the suite lists into ``out/<method>/`` and checks its bounds."""
+    suite = get_suite(suite_name, benchmarks)
+    if not suite.methods:
+        raise InvalidArgumentError(f"suite {suite_name!r} lists no methods to check")
+    results = []
+    for method, bounds in suite.methods.items():
+        doc: dict[str, Any] = evaluate(
+            method,
+            Path(out) / method,
+            env_id=suite.env_id,
+            episodes=suite.episodes,
+            seed=suite.seed,
+            suite=suite.name,
+            method_options=dict(bounds.options),
+            workers=workers,
+            progress=progress,
+        )
+        results.append(
+            CheckResult(
+                method,
+                doc["success_rate"],
+                doc["n_cases"],
+                doc["n_errors"],
+                bounds.broken_by(doc["success_rate"]),
+            )
+        )
+    return results

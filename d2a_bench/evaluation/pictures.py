@@ -1,0 +1,38 @@
+"""Side-by-side pictures of evaluated cases: reference | generated RGB | generated depth | replay."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+from PIL import Image
+
+from d2a_bench.conditioning.case import Case
+from d2a_bench.conditioning.reference import depth_image
+from d2a_bench.methods.base import Video
+
+
+def side_by_side_frames(case: Case, video: Video, replay_rgb: NDArray[np.uint8]) -> list[NDArray[np.uint8]]:
+    """One (H, 4W, 3) frame per video frame; a method without depth gets a grey panel."""
+    ref = case.references["trajectory_3d"]
+    blank = np.full_like(ref, 96)
+    frames = []
+    for i in range(video.rgb.shape[0]):
+        depth = blank if video.depth_m is None else depth_image(video.depth_m[i], case.depth)
+        frames.append(
+            np.concatenate([ref, video.rgb[i], depth, replay_rgb[min(i, len(replay_rgb) - 1)]], axis=1)
+        )
+    return frames
+
+
+def side_by_side(path: Path, case: Case, video: Video, replay_rgb: NDArray[np.uint8]) -> Path:
+    """Writes the side-by-side GIF of one case (reference | RGB | depth | replay)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    images = [Image.fromarray(f) for f in side_by_side_frames(case, video, replay_rgb)]
+    tmp = path.with_name(f".{path.name}.tmp")
+    images[0].save(
+        tmp, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / case.fps), loop=0
+    )
+    tmp.replace(path)
+    return path

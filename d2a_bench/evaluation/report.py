@@ -1,0 +1,247 @@
+"""Results of evaluation runs: ``results.json``, the Table-1-shaped ``results.md``, plots, and
+``d2a-bench report``'s merged comparison with paired per-seed statistics."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from d2a_bench.errors import DatasetError
+from d2a_bench.metrics.scores import wilson_interval
+from d2a_bench.outdir import write_json
+
+SCHEMA = "d2a-bench/results/1"
+RESULTS_FILE = "results.json"
+TABLE_FILE = "results.md"
+PLOT_FILE = "results.png"
+
+_MEAN_FIELDS = (
+    "traj_l1_px",
+    "traj_l1_norm",
+    "replay_traj_l1_px",
+    "tracker_found",
+    "flicker",
+    "flicker_background",
+    "motion_smoothness_linear",
+    "depth_ssim",
+    "depth_psnr_db",
+    "subject_consistency_dinov2",
+    "background_consistency_clip",
+)
+
+
+def _mean_of(cases: list[dict[str, Any]], key: str) -> float | None:
+    values = [c[key] for c in cases if c.get(key) is not None and not c.get("error")]
+    values = [v for v in values if isinstance(v, (int, float)) and math.isfinite(v)]
+    return float(np.mean(values)) if values else None
+
+
+def summarise(
+    cases: list[dict[str, Any]],
+    config: dict[str, Any],
+    *,
+    wall_s: float,
+    workers: int,
+    versions: dict[str, str],
+) -> dict[str, Any]:
+    """The ``results.json`` document of one run (DESIGN.md's fields, and more)."""
+    n = len(cases)
+    wins = sum(bool(c["success"]) for c in cases)
+    low, high = wilson_interval(wins, n)
+    reasons = Counter(c["reason"] or "success" for c in cases)
+    timing: dict[str, float] = {}
+    for stage in ("case", "generate", "policy", "replay", "metrics"):
+        values = [c["timing_s"][stage] for c in cases if stage in c.get("timing_s", {})]
+        if values:
+            timing[stage] = float(np.mean(values))
+    policies = sorted({c["policy"] for c in cases if c.get("policy")})
+    return {
+        "schema": SCHEMA,
+        "method": config["method"],
+        "method_label": config["method_label"],
+        "env_id": config["env_id"],
+        "suite": config.get("suite"),
+        "n_cases": n,
+        "n_errors": sum(bool(c.get("error")) for c in cases),
+        "success_rate": wins / n if n else 0.0,
+        "success_ci95": [low, high],
+        "failure_reasons": dict(sorted(reasons.items())),
+        **{key: _mean_of(cases, key) for key in _MEAN_FIELDS},
+        "consistency_note": (
+            None
+            if all(_mean_of(cases, k) is not None for k in _MEAN_FIELDS[-2:])
+            else "subject/background consistency skipped where None: no local DINOv2/CLIP weights "
+            "(set D2A_DINOV2_WEIGHTS / D2A_CLIP_WEIGHTS; see the README)"
+        ),
+        "policies": policies,
+        "seeds": [c["seed"] for c in cases],
+        "timing": {"wall_s": wall_s, "workers": workers, "mean_per_case_s": timing},
+        "config": config,
+        "versions": versions,
+        "cases": cases,
+    }
+
+
+def _fmt(value: float | None, spec: str) -> str:
+    return "n/a" if value is None else format(value, spec)
+
+
+TABLE_HEADER = (
+    "| Method | Policy | Success [%] (95 % CI) | Traj. L1 [px] | Traj. L1 / width | Replay traj. L1 [px] "
+    "| Flicker | Flicker (bg) | Smoothness (linear) | Depth SSIM | Depth PSNR [dB] | Cases (errors) |\n"
+    "|---|---|---|---|---|---|---|---|---|---|---|---|"
+)
+
+
+def table_row(r: dict[str, Any]) -> str:
+    low, high = r["success_ci95"]
+    return (
+        f"| {r['method_label']} | {', '.join(r['policies']) or 'n/a'} "
+        f"| {100 * r['success_rate']:.1f} ({100 * low:.1f}-{100 * high:.1f}) "
+        f"| {_fmt(r['traj_l1_px'], '.2f')} | {_fmt(r['traj_l1_norm'], '.4f')} "
+        f"| {_fmt(r['replay_traj_l1_px'], '.2f')} | {_fmt(r['flicker'], '.4f')} "
+        f"| {_fmt(r['flicker_background'], '.4f')} | {_fmt(r['motion_smoothness_linear'], '.4f')} "
+        f"| {_fmt(r['depth_ssim'], '.3f')} | {_fmt(r['depth_psnr_db'], '.1f')} "
+        f"| {r['n_cases']} ({r['n_errors']}) |"
+    )
+
+
+_NOTES = """
+Success and trajectory error are the paper's Table 1 "Simulator" columns. Traj. L1: mean
+|dx| + |dy| between the input trajectory and the object path a pixel-only tracker extracts
+from the generated video. Replay traj. L1: the object's path in the replay against the input.
+Flicker is VBench's temporal flickering; "(bg)" on the simulator's background pixels only.
+Smoothness (linear) is VBench's motion smoothness with linear interpolation in place of
+AMT-S: comparable across rows here, not with VBench's published numbers. Subject
+(DINOv2) and background (CLIP) consistency are in results.json when local weights are
+configured (D2A_DINOV2_WEIGHTS, D2A_CLIP_WEIGHTS), and skipped (null), never estimated,
+otherwise.
+"""
+
+
+def results_markdown(runs: list[dict[str, Any]]) -> str:
+    first = runs[0]
+    where = (
+        f"suite `{first['suite']}`" if first.get("suite") else f"seeds from {first['config']['base_seed']}"
+    )
+    lines = [f"# d2a-bench results: {first['env_id']}, {where}", "", TABLE_HEADER]
+    lines += [table_row(r) for r in runs]
+    lines += ["", "Failure reasons:", ""]
+    for r in runs:
+        reasons = ", ".join(f"{k} {v}" for k, v in r["failure_reasons"].items())
+        t = r["timing"]
+        per = ", ".join(f"{k} {v:.2f} s" for k, v in t["mean_per_case_s"].items())
+        lines.append(
+            f"- {r['method_label']}: {reasons}. Wall time {t['wall_s']:.0f} s on {t['workers']} "
+            f"worker(s); per case: {per}."
+        )
+    return "\n".join(lines) + "\n" + _NOTES
+
+
+def plot(runs: list[dict[str, Any]], path: Path) -> None:
+    """Success rate with its 95 % interval, and trajectory error, one bar per run."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = [r["method_label"].split(" (")[0] for r in runs]
+    rate = np.array([100 * r["success_rate"] for r in runs])
+    ci = np.array([[100 * r["success_ci95"][0], 100 * r["success_ci95"][1]] for r in runs])
+    traj = [r["traj_l1_px"] if r["traj_l1_px"] is not None else 0.0 for r in runs]
+    fig, (a, b) = plt.subplots(1, 2, figsize=(4 + 1.2 * len(runs), 3.2))
+    x = np.arange(len(runs))
+    a.bar(x, rate, yerr=[rate - ci[:, 0], ci[:, 1] - rate], capsize=4, color="#4c72b0")
+    a.set_xticks(x, labels, rotation=20, ha="right")
+    a.set_ylabel("success [%]")
+    a.set_ylim(0, 100)
+    a.set_title("success (95 % Wilson CI)")
+    b.bar(x, traj, color="#dd8452")
+    b.set_xticks(x, labels, rotation=20, ha="right")
+    b.set_ylabel("trajectory L1 [px]")
+    b.set_title("object trajectory error")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def write_outputs(out: Path, results: dict[str, Any]) -> None:
+    write_json(out / RESULTS_FILE, results)
+    (out / TABLE_FILE).write_text(results_markdown([results]))
+    plot([results], out / PLOT_FILE)
+
+
+def load_results(folder: Path) -> dict[str, Any]:
+    path = Path(folder) / RESULTS_FILE
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise DatasetError(f"{path}: not a readable results file ({exc})") from exc
+    if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
+        raise DatasetError(f"{path} is not a d2a-bench results file ({SCHEMA})")
+    return doc
+
+
+def sign_test_p(only_a: int, only_b: int) -> float:
+    """Two-sided exact sign (McNemar) test p-value on the discordant pairs."""
+    n = only_a + only_b
+    if n == 0:
+        return 1.0
+    k = min(only_a, only_b)
+    tail = sum(math.comb(n, i) for i in range(k + 1)) / 2**n
+    return min(1.0, 2 * tail)
+
+
+def paired(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any] | None:
+    """Per-seed comparison of two runs on the same env: both, only A, only B, neither; sign test."""
+    if a["env_id"] != b["env_id"]:
+        return None
+    sa = {c["seed"]: bool(c["success"]) for c in a["cases"]}
+    sb = {c["seed"]: bool(c["success"]) for c in b["cases"]}
+    common = sorted(set(sa) & set(sb))
+    if not common:
+        return None
+    only_a = sum(sa[s] and not sb[s] for s in common)
+    only_b = sum(sb[s] and not sa[s] for s in common)
+    both = sum(sa[s] and sb[s] for s in common)
+    return {
+        "a": a["method_label"],
+        "b": b["method_label"],
+        "seeds": len(common),
+        "both": both,
+        "only_a": only_a,
+        "only_b": only_b,
+        "neither": len(common) - both - only_a - only_b,
+        "p_value": sign_test_p(only_a, only_b),
+    }
+
+
+def merge_report(folders: list[Path], out: Path | None = None) -> str:
+    """One table and plot for several runs, with paired comparisons on shared seeds."""
+    runs = [load_results(f) for f in folders]
+    text = results_markdown(runs)
+    pairs = [p for i, a in enumerate(runs) for b in runs[i + 1 :] if (p := paired(a, b))]
+    if pairs:
+        text += "\n## Paired per-seed comparison (exact sign test on discordant seeds)\n\n"
+        text += (
+            "| A | B | seeds | both | only A | only B | neither | p |\n|---|---|---|---|---|---|---|---|\n"
+        )
+        text += (
+            "\n".join(
+                f"| {p['a']} | {p['b']} | {p['seeds']} | {p['both']} | {p['only_a']} | {p['only_b']} "
+                f"| {p['neither']} | {p['p_value']:.3g} |"
+                for p in pairs
+            )
+            + "\n"
+        )
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "report.md").write_text(text)
+        plot(runs, out / "report.png")
+        write_json(out / "report.json", {"runs": [str(f) for f in folders], "paired": pairs})
+    return text

@@ -1,0 +1,78 @@
+"""The method interface: anything that turns a :class:`~d2a_bench.conditioning.case.Case` into a video.
+
+A method is a :class:`VideoGenerator`. The evaluator finds methods by name in
+a registry that installed packages extend through the ``d2a_bench.methods``
+entry point group, so a model is added without forking this package::
+
+    # in your package's pyproject.toml
+    [project.entry-points."d2a_bench.methods"]
+    my-model = "my_package.d2a:MyModel"
+
+``MyModel(**options)`` is called with the ``--method-option KEY=VALUE`` pairs
+of ``d2a-bench evaluate``; see the README for a worked example.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from d2a_bench.conditioning.case import Case
+from d2a_bench.errors import D2AError
+
+
+class MethodError(D2AError):
+    """A method failed on a case, or returned something that is not a valid video for it."""
+
+
+@dataclass(frozen=True, eq=False)
+class Video:
+    """What a method returns for a case."""
+
+    rgb: NDArray[np.uint8]
+    """(N, H, W, 3) frames."""
+    depth_m: NDArray[np.float32] | None = None
+    """(N, H, W) planar depth [m], for methods that generate depth."""
+
+    def check(self, case: Case) -> None:
+        """Raises :class:`MethodError` unless this is a video of the case's frame count and size."""
+        rgb = np.asarray(self.rgb)
+        want = (case.n_frames, case.height, case.width, 3)
+        if rgb.dtype != np.uint8 or rgb.shape != want:
+            raise MethodError(f"expected a uint8 RGB video of shape {want}, got {rgb.dtype} {rgb.shape}")
+        if self.depth_m is not None:
+            depth = np.asarray(self.depth_m)
+            if depth.shape != want[:3]:
+                raise MethodError(f"expected a depth video of shape {want[:3]}, got {depth.shape}")
+            if not np.all(np.isfinite(depth)):
+                raise MethodError("the depth video has NaN or infinite values")
+
+
+class VideoGenerator(abc.ABC):
+    """A video generation method under evaluation.
+
+    Subclasses set :attr:`name` and :attr:`outputs_depth` and implement
+    :meth:`generate`. :meth:`config` must describe everything that changes the
+    output (weights, sampler steps, variant): the evaluator's cache key hashes it.
+    """
+
+    name: ClassVar[str]
+    outputs_depth: ClassVar[bool] = False
+    label: ClassVar[str] = ""
+    """How result tables name the method (defaults to ``name``)."""
+    needs_ground_truth: ClassVar[bool] = False
+    """Only the ``oracle`` reference sets this: it receives the expert's rendered episode."""
+
+    def config(self) -> dict[str, Any]:
+        return {}
+
+    @abc.abstractmethod
+    def generate(self, case: Case, truth: Video | None = None) -> Video:
+        """The video for ``case``. ``truth`` is given only to methods that set ``needs_ground_truth``."""
+
+    def close(self) -> None:  # noqa: B027 - optional hook
+        """Frees what the method holds (weights, processes)."""

@@ -1,0 +1,119 @@
+"""The built-in methods: the two bounds (``oracle``, ``first-frame``) and ``external``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from d2a_bench.conditioning.case import Case
+from d2a_bench.errors import D2AError, InvalidArgumentError
+from d2a_bench.methods.base import MethodError, Video, VideoGenerator
+
+
+class Oracle(VideoGenerator):
+    """The ground-truth render of the expert's episode: an UPPER BOUND, not a method.
+
+    It scores what the policy and replay lose on perfect video; no generator
+    can be expected to beat it.
+    """
+
+    name = "oracle"
+    label = "oracle (upper bound: ground-truth video)"
+    outputs_depth = True
+    needs_ground_truth = True
+
+    def generate(self, case: Case, truth: Video | None = None) -> Video:
+        if truth is None:
+            raise MethodError("the oracle needs the expert's rendered episode")
+        return truth
+
+
+class FirstFrame(VideoGenerator):
+    """The first frame (and first depth frame) repeated: a LOWER BOUND (nothing moves)."""
+
+    name = "first-frame"
+    label = "first-frame (lower bound: static video)"
+    outputs_depth = True
+
+    def generate(self, case: Case, truth: Video | None = None) -> Video:
+        n = case.n_frames
+        return Video(
+            rgb=np.repeat(case.first_rgb[None], n, axis=0),
+            depth_m=np.repeat(case.first_depth_m[None].astype(np.float32), n, axis=0),
+        )
+
+
+def read_external_video(folder: Path) -> Video:
+    """A method's output for one case, laid out as ``export-cases`` documents (FORMAT.md)."""
+    from d2a_bench.cases.io import read_png
+    from d2a_bench.video import read_mp4
+
+    rgb_path = folder / "rgb.mp4"
+    if not rgb_path.is_file():
+        raise MethodError(f"no video at {rgb_path}")
+    try:
+        rgb = read_mp4(rgb_path)
+    except D2AError as exc:
+        raise MethodError(str(exc)) from exc
+    depth: np.ndarray | None = None
+    npz, pngs = folder / "depth.npz", folder / "depth"
+    try:
+        if npz.is_file():
+            with np.load(npz) as data:
+                if "depth_m" in data:
+                    depth = data["depth_m"].astype(np.float32)
+                elif "depth_mm" in data:
+                    depth = data["depth_mm"].astype(np.float32) / 1000.0
+                else:
+                    raise MethodError(f"{npz} has neither a depth_m nor a depth_mm array")
+        elif pngs.is_dir():
+            files = sorted(pngs.glob("*.png"))
+            if files:
+                depth = np.stack([read_png(f) for f in files]).astype(np.float32) / 1000.0
+    except (OSError, ValueError) as exc:
+        raise MethodError(f"cannot read the depth video in {folder} ({exc})") from exc
+    return Video(rgb=rgb, depth_m=depth)
+
+
+class External(VideoGenerator):
+    """Videos someone else generated, read from ``videos/<case_id>/`` (see ``export-cases``' FORMAT.md).
+
+    Whether it has depth is decided per run: ``outputs_depth`` is true when the
+    first case folder holds a depth video. Option ``label`` names the row.
+    """
+
+    name = "external"
+
+    def __init__(
+        self, videos: str | Path | None = None, label: str | None = None, depth: str = "auto"
+    ) -> None:
+        if videos is None:
+            raise InvalidArgumentError("--method external needs --videos DIR (one folder per case id)")
+        self.videos = Path(videos)
+        if not self.videos.is_dir():
+            raise InvalidArgumentError(f"--videos {self.videos} is not a folder")
+        if depth not in ("auto", "yes", "no"):
+            raise InvalidArgumentError("the external method's depth option is auto, yes or no")
+        if depth == "auto":
+            depth = (
+                "yes"
+                if any(
+                    (d / "depth.npz").is_file() or (d / "depth").is_dir()
+                    for d in self.videos.iterdir()
+                    if d.is_dir()
+                )
+                else "no"
+            )
+        self.outputs_depth = depth == "yes"  # type: ignore[misc]
+        self.label = label or f"external ({self.videos.name})"  # type: ignore[misc]
+
+    def config(self) -> dict[str, Any]:
+        return {"videos": str(self.videos.resolve()), "depth": self.outputs_depth}
+
+    def generate(self, case: Case, truth: Video | None = None) -> Video:
+        video = read_external_video(self.videos / case.case_id)
+        if self.outputs_depth and video.depth_m is None:
+            raise MethodError(f"{self.videos / case.case_id} has no depth video (other cases do)")
+        return video if self.outputs_depth else Video(video.rgb)

@@ -1,0 +1,170 @@
+"""The evaluator: outputs, cache and resume, per-case errors, method plugins, check and report."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from d2a_bench.cli import main
+from d2a_bench.errors import InvalidArgumentError
+from d2a_bench.evaluation.report import merge_report, paired, sign_test_p
+from d2a_bench.evaluation.runner import evaluate
+from d2a_bench.methods import registry
+from d2a_bench.methods.base import Video, VideoGenerator
+
+SEED = 3_000_000
+
+
+@pytest.fixture(scope="module")
+def first_frame_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("eval") / "ff"
+    return out, evaluate("first-frame", out, env_id="D2A-PickPlace-v0", episodes=2, seed=SEED, progress=False)
+
+
+def test_run_writes_the_documented_results(first_frame_run):
+    """results.json has DESIGN.md's fields; the table and plot are written; a static video fails."""
+    out, _ = first_frame_run
+    on_disk = json.loads((out / "results.json").read_text())
+    for key in (
+        "schema",
+        "method",
+        "env_id",
+        "n_cases",
+        "success_rate",
+        "success_ci95",
+        "traj_l1_px",
+        "cases",
+    ):
+        assert key in on_disk
+    assert on_disk["n_cases"] == 2 and on_disk["versions"]["d2a-bench"]
+    for case in on_disk["cases"]:
+        assert {"seed", "success", "traj_l1_px", "error"} <= set(case)
+        assert case["success"] is False and case["reason"] == "never grasped"
+        assert case["traj_l1_px"] > 5  # the object never moves, the input trajectory does
+        assert case["policy"] == "rgbd"
+    assert on_disk["seeds"] == [SEED, SEED + 1]
+    table = (out / "results.md").read_text()
+    assert "first-frame (lower bound" in table and "| Success [%]" in table
+    assert (out / "results.png").stat().st_size > 1000
+    assert sorted(p.name for p in (out / "side_by_side").iterdir()) == ["case_0000.gif", "case_0001.gif"]
+
+
+def test_rerun_resumes_and_reuses_cached_videos(first_frame_run):
+    out, _ = first_frame_run
+    again = evaluate("first-frame", out, env_id="D2A-PickPlace-v0", episodes=2, seed=SEED, progress=False)
+    assert [c["seed"] for c in again["cases"]] == [SEED, SEED + 1]  # nothing re-run
+    (out / "cases.jsonl").unlink()
+    cached = evaluate("first-frame", out, env_id="D2A-PickPlace-v0", episodes=1, seed=SEED, progress=False)
+    assert cached["cases"][0]["cached_video"] is True
+    (out / "cases.jsonl").unlink()
+    forced = evaluate(
+        "first-frame", out, env_id="D2A-PickPlace-v0", episodes=1, seed=SEED, force=True, progress=False
+    )
+    assert forced["cases"][0]["cached_video"] is False
+
+
+def test_another_method_cannot_reuse_a_results_folder(first_frame_run, tmp_path):
+    from d2a_bench.errors import DatasetError
+
+    out, _ = first_frame_run
+    with pytest.raises(DatasetError, match="method"):
+        evaluate("oracle", out, env_id="D2A-PickPlace-v0", episodes=1, seed=SEED, progress=False)
+
+
+def test_external_videos_with_a_bad_case_record_its_error(tmp_path):
+    """A wrong-size video and a missing one become those cases' errors; the run finishes."""
+    from d2a_bench.conditioning.case import case_from_episode
+    from d2a_bench.registration import make_env
+    from d2a_bench.rollout import record_episode
+    from d2a_bench.video import write_mp4
+
+    videos = tmp_path / "videos"
+    env = make_env("D2A-PickPlace-v0")
+    ep = record_episode(env, SEED)
+    env.close()
+    case, _ = case_from_episode(ep, "case_0000")
+    (videos / "case_0000").mkdir(parents=True)
+    write_mp4(videos / "case_0000" / "rgb.mp4", np.repeat(case.first_rgb[None], 49, 0), 8.0)
+    (videos / "case_0001").mkdir()
+    write_mp4(videos / "case_0001" / "rgb.mp4", np.zeros((49, 64, 64, 3), np.uint8), 8.0)
+    doc = evaluate(
+        "external",
+        tmp_path / "out",
+        env_id="D2A-PickPlace-v0",
+        episodes=3,
+        seed=SEED,
+        method_options={"videos": str(videos)},
+        progress=False,
+    )
+    errors = [c["error"] for c in doc["cases"]]
+    assert errors[0] is None and doc["cases"][0]["policy"] == "rgb"  # no depth given: the RGB policy
+    assert "(49, 128, 128, 3)" in errors[1]
+    assert "no video" in errors[2]
+    assert doc["n_errors"] == 2 and doc["success_rate"] == 0.0
+    assert doc["failure_reasons"]["error"] == 2
+
+
+class _Echo(VideoGenerator):
+    name = "echo"
+
+    def __init__(self, shade: str = "0") -> None:
+        self.shade = int(shade)
+
+    def config(self):
+        return {"shade": self.shade}
+
+    def generate(self, case, truth=None):
+        return Video(np.full((case.n_frames, case.height, case.width, 3), self.shade, np.uint8))
+
+
+def test_registry_finds_registered_and_entry_point_methods(monkeypatch):
+    with pytest.raises(InvalidArgumentError, match="first-frame"):
+        registry.make_method("no-such-method")
+    monkeypatch.setitem(registry._REGISTRY, "echo", _Echo)
+    assert registry.make_method("echo", shade="7").config() == {"shade": 7}
+    with pytest.raises(InvalidArgumentError, match="options"):
+        registry.make_method("echo", colour="red")
+
+    class EntryPoint:
+        name, value = "plugin-echo", "tests:_Echo"
+
+        def load(self):
+            return _Echo
+
+    monkeypatch.setattr(registry, "_entry_point_factories", lambda: {"plugin-echo": EntryPoint()})
+    assert "plugin-echo" in registry.method_names()
+    assert isinstance(registry.make_method("plugin-echo"), _Echo)
+
+
+def test_sign_test_and_pairing():
+    assert sign_test_p(0, 0) == 1.0
+    assert sign_test_p(10, 0) == pytest.approx(2 / 2**10)
+    a = {"env_id": "E", "method_label": "A", "cases": [{"seed": s, "success": s < 3} for s in range(5)]}
+    b = {"env_id": "E", "method_label": "B", "cases": [{"seed": s, "success": s < 1} for s in range(1, 6)]}
+    p = paired(a, b)
+    assert p is not None
+    assert (p["seeds"], p["both"], p["only_a"], p["only_b"], p["neither"]) == (4, 0, 2, 0, 2)
+
+
+def test_report_merges_runs(first_frame_run, tmp_path):
+    out, _ = first_frame_run
+    text = merge_report([out, out], tmp_path / "report")
+    assert text.count("first-frame (lower bound") >= 2 and "Paired per-seed" in text
+    assert (tmp_path / "report" / "report.png").is_file()
+
+
+def test_check_fails_when_a_bound_is_broken(tmp_path, capsys):
+    """An impossible floor (first-frame must always succeed) makes check exit 1 and name the method."""
+    bench = tmp_path / "benchmarks.yaml"
+    bench.write_text(
+        "schema: d2a-bench/benchmarks/1\nsuites:\n  tiny:\n    env: D2A-PickPlace-v0\n    seed: 3000000\n"
+        "    episodes: 1\n    methods:\n      first-frame: {min_success: 1.0}\n"
+    )
+    code = main(["check", "--suite", "tiny", "--benchmarks", str(bench), "--out", str(tmp_path / "c")])
+    out = capsys.readouterr().out
+    assert code == 1
+    assert "first-frame" in out and "BROKEN" in out and "min_success 1.000" in out
+    bench.write_text(bench.read_text().replace("{min_success: 1.0}", "{max_success: 0.0}"))
+    assert main(["check", "--suite", "tiny", "--benchmarks", str(bench), "--out", str(tmp_path / "c")]) == 0
