@@ -73,3 +73,20 @@ def test_config_is_checked():
     """Nonsensical expert settings are rejected."""
     with pytest.raises(InvalidArgumentError):
         ExpertConfig(ik_iterations=0)
+    with pytest.raises(InvalidArgumentError):
+        ExpertConfig(max_wrist_speed_rad_s=0.0)
+    with pytest.raises(InvalidArgumentError):
+        ExpertConfig(roll_posture_cost=-1.0)
+
+
+def test_the_wrist_turns_the_hand_not_the_shoulder(make):
+    """A block grasped near 90 degrees from home (seed 500001): the wrist does the turning.
+
+    Before the roll joints were held near home, the IK turned the hand with joints 1,
+    3 and 5 as well (joint 3 swinging about 1 rad), arm poses a policy could not read.
+    """
+    ep = record_episode(make(), 500001)
+    assert ep.success
+    assert np.abs(ep.joints[:, 6]).max() > 1.4  # the wrist turned far
+    assert np.abs(ep.joints[:, [2, 4]]).max() < 0.05
+    assert np.abs(np.diff(ep.joints[:, 6])).max() * ep.fps <= 2.6 + 1e-6

@@ -62,11 +62,23 @@ class ExpertConfig:
     arm instead (joint 1 and 3 swinging 0.8-1.1 rad in opposite directions), an
     arm pose the policy could not read off the video."""
     posture_cost: float = 1e-2
+    """Pull of every joint towards the home pose, relative to the end-effector task."""
+    roll_posture_cost: float = 0.3
+    """... and of joints 3 and 5, the arm's redundant roll joints.
+
+    The Panda has one joint more than a top-down grasp needs. With the weak
+    pull alone, the IK spent that freedom turning the hand with joints 1, 3 and 5
+    as well as the wrist (joint 3 swinging up to 1.1 rad for a block grasped near
+    90 degrees from home): arm poses that look alike but differ in every joint,
+    which a policy reading the video could not tell apart. Holding joints 3 and
+    5 near home leaves each hand pose one arm pose."""
     solver: str = "daqp"
 
     def __post_init__(self) -> None:
         if self.ik_iterations < 1:
             raise InvalidArgumentError(f"ik_iterations must be at least 1, got {self.ik_iterations}")
+        if self.posture_cost < 0 or self.roll_posture_cost < 0:
+            raise InvalidArgumentError("posture costs cannot be negative")
         if self.max_joint_speed_rad_s <= 0 or self.max_wrist_speed_rad_s <= 0:
             raise InvalidArgumentError("max_joint_speed_rad_s and max_wrist_speed_rad_s must be positive")
 
@@ -132,7 +144,10 @@ class PickPlaceExpert:
         model = env.model
         self._configuration = mink.Configuration(model)
         self._frame_task = mink.FrameTask(EE_SITE, "site", position_cost=1.0, orientation_cost=0.5)
-        self._posture = mink.PostureTask(model, cost=self.config.posture_cost)
+        cost = np.full(model.nv, self.config.posture_cost)
+        for name in (ARM_JOINTS[2], ARM_JOINTS[4]):
+            cost[model.joint(name).dofadr[0]] = self.config.roll_posture_cost
+        self._posture = mink.PostureTask(model, cost=cost)
         speed = self.config.max_joint_speed_rad_s
         self._limits = [
             mink.ConfigurationLimit(model),
