@@ -165,6 +165,15 @@ def _envs(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_case_arguments(p: argparse.ArgumentParser) -> None:
+    """Which cases a command runs: ``--suite`` or ``--episodes/--seed/--env`` (see ``_cases_from``)."""
+    p.add_argument("--suite", help="a suite of benchmarks.yaml (smoke, standard, ...)")
+    p.add_argument("--benchmarks", help="benchmarks file (default: the shipped benchmarks.yaml)")
+    p.add_argument("--env", default="D2A-PickPlace-v0", help="env id, with --episodes")
+    p.add_argument("--episodes", type=int, help="number of cases N, instead of --suite")
+    p.add_argument("--seed", type=int, help="case i replays seed S + i (default 0)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="d2a-bench", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -188,11 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(run=_preview)
 
     p = sub.add_parser("export-cases", help="write benchmark cases for any video model")
-    p.add_argument("--suite", help="a suite of benchmarks.yaml (smoke, standard, ...)")
-    p.add_argument("--benchmarks", help="benchmarks file (default: the shipped benchmarks.yaml)")
-    p.add_argument("--env", default="D2A-PickPlace-v0", help="env id, with --episodes")
-    p.add_argument("--episodes", type=int, help="number of cases N, instead of --suite")
-    p.add_argument("--seed", type=int, help="case i replays seed S + i (default 0)")
+    _add_case_arguments(p)
     p.add_argument("--out", required=True, help="output folder (created; a re-run resumes it)")
     p.add_argument(
         "--format",
@@ -215,11 +220,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("evaluate", help="score a method: generate, regress joints, replay, measure")
     p.add_argument("--method", required=True, help="oracle, first-frame, external, or an installed plugin")
-    p.add_argument("--suite", help="a suite of benchmarks.yaml (smoke, standard, ...)")
-    p.add_argument("--benchmarks", help="benchmarks file (default: the shipped benchmarks.yaml)")
-    p.add_argument("--env", default="D2A-PickPlace-v0", help="env id, with --episodes")
-    p.add_argument("--episodes", type=int, help="number of cases N, instead of --suite")
-    p.add_argument("--seed", type=int, help="case i replays seed S + i (default 0)")
+    _add_case_arguments(p)
     p.add_argument("--out", required=True, help="results folder (created; a re-run resumes it)")
     p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     p.add_argument(
