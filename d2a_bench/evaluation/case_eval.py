@@ -74,10 +74,10 @@ def obtain_video(
 
     Every video is scored as it comes back from the cache's H.264 file (depth
     stays lossless), so all methods meet the policy through the same codec;
-    ``external`` videos are read where they are.
+    videos of methods that are not ``cacheable`` (``external``) are read where they are.
     """
     start = time.perf_counter()
-    if method.name == "external":
+    if not method.cacheable:
         video = method.generate(case)
         video.check(case)
         return video, False, time.perf_counter() - start

@@ -64,6 +64,8 @@ class VideoGenerator(abc.ABC):
     outputs_depth: ClassVar[bool] = False
     label: ClassVar[str] = ""
     """How result tables name the method (defaults to ``name``)."""
+    cacheable: ClassVar[bool] = True
+    """Whether the evaluator caches this method's videos (not for videos already on disk)."""
     needs_ground_truth: ClassVar[bool] = False
     """Only the ``oracle`` reference sets this: it receives the expert's rendered episode."""
 

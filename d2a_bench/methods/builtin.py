@@ -85,6 +85,7 @@ class External(VideoGenerator):
     """
 
     name = "external"
+    cacheable = False
 
     def __init__(
         self, videos: str | Path | None = None, label: str | None = None, depth: str = "auto"
