@@ -17,6 +17,7 @@ suites:
     seed: 1000000
     episodes: 10
     methods:
+      # Measured: oracle 8/10, first-frame 0/10 (shipped rgbd/rgb policies).
       oracle: {min_success: 0.7}        # upper bound: ground-truth video
       first-frame: {max_success: 0.1}   # lower bound: nothing moves
   standard:
@@ -24,7 +25,8 @@ suites:
     seed: 2000000
     episodes: 100
     methods:
-      oracle: {min_success: 0.8}
+      # Measured: oracle 95/100 (Wilson 95 % CI 88.8-97.8), first-frame 0/100.
+      oracle: {min_success: 0.9}
       first-frame: {max_success: 0.05}
   standard-320:
     env: D2A-PickPlace-320-v0
