@@ -82,6 +82,38 @@ def _train_policy(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train_generator(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from d2a_bench.generator.configuration_generator import GeneratorTrainConfig, preset
+    from d2a_bench.generator.training import train_generator
+
+    config = preset(args.config, args.variant)
+    if args.width:
+        config = replace(config, dim=args.width)
+    overrides = {k: v for k, v in (("steps", args.steps), ("ae_steps", args.ae_steps)) if v is not None}
+    state = train_generator(
+        Path(args.data),
+        Path(args.out),
+        config,
+        GeneratorTrainConfig(**overrides),
+        val_dir=Path(args.val) if args.val else None,
+        autoencoder_from=Path(args.autoencoder_from) if args.autoencoder_from else None,
+    )
+    last = next((e for e in reversed(state["log"]) if "val_policy_joint_mae_rad" in e), None)
+    figures = (
+        f", val pixel L1 {last['val_pixel_l1']:.4f}, traj L1 {last['val_traj_l1_px']:.2f} px, "
+        f"policy joint MAE {last['val_policy_joint_mae_rad']:.4f} rad"
+        if last
+        else ""
+    )
+    print(
+        f"{args.out}: {args.variant} generator, {state['step']} steps, "
+        f"{state['wall_s'] / 60:.1f} min{figures}"
+    )
+    return 0
+
+
 def _method_options(pairs: list[str] | None) -> dict[str, str]:
     options = {}
     for pair in pairs or []:
@@ -113,6 +145,8 @@ def _evaluate(args: argparse.Namespace) -> int:
     options = _method_options(args.method_option)
     if args.videos:
         options["videos"] = args.videos
+    if args.variant:
+        options["variant"] = args.variant
     doc = evaluate(
         args.method,
         Path(args.out),
@@ -218,6 +252,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--autoencoder-from", help="reuse the autoencoder of this checkpoint (skips stage 1)")
     p.set_defaults(run=_train_policy)
 
+    from d2a_bench.generator.configuration_generator import VARIANTS
+
+    p = sub.add_parser("train-generator", help="train the Draw2Act generator (resumes an unfinished --out)")
+    p.add_argument("--data", required=True, help="training dataset (d2a-bench generate)")
+    p.add_argument("--val", help="held-out dataset for validation samples and figures")
+    p.add_argument("--out", required=True, help="checkpoint file")
+    p.add_argument("--config", choices=("tiny", "paper"), default="tiny")
+    p.add_argument("--variant", choices=tuple(VARIANTS), default="full", help="conditioning ablation")
+    p.add_argument("--steps", type=int, help="denoiser steps (default: GeneratorTrainConfig.steps)")
+    p.add_argument("--ae-steps", type=int, help="autoencoder steps (default: GeneratorTrainConfig.ae_steps)")
+    p.add_argument("--autoencoder-from", help="reuse this checkpoint's autoencoder (skips stage 1)")
+    p.add_argument("--width", type=int, help="override the DiT width (e.g. to try the paper config on CPU)")
+    p.set_defaults(run=_train_generator)
+
     p = sub.add_parser("evaluate", help="score a method: generate, regress joints, replay, measure")
     p.add_argument("--method", required=True, help="oracle, first-frame, external, or an installed plugin")
     _add_case_arguments(p)
@@ -227,6 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--policy", help="rgbd, rgb or a checkpoint file (default: rgbd for methods with depth, else rgb)"
     )
     p.add_argument("--videos", help="for --method external: one folder per case id (see FORMAT.md)")
+    p.add_argument("--variant", help="for --method ours: the ablation (default full; see train-generator)")
     p.add_argument(
         "--method-option", action="append", metavar="KEY=VALUE", help="passed to the method (repeatable)"
     )

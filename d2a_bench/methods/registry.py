@@ -14,7 +14,20 @@ ENTRY_POINT_GROUP = "d2a_bench.methods"
 
 Factory = Callable[..., VideoGenerator]
 
-_REGISTRY: dict[str, Factory] = {"oracle": Oracle, "first-frame": FirstFrame, "external": External}
+
+def _ours(**options: Any) -> VideoGenerator:
+    # Imported on demand: the generator pulls in torch and diffusers.
+    from d2a_bench.methods.ours import Ours
+
+    return Ours(**options)
+
+
+_REGISTRY: dict[str, Factory] = {
+    "oracle": Oracle,
+    "first-frame": FirstFrame,
+    "external": External,
+    "ours": _ours,
+}
 
 
 def register_method(name: str, factory: Factory, *, replace: bool = False) -> None:

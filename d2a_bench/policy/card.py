@@ -8,7 +8,7 @@ from typing import Any
 import torch
 
 
-def _ranges(seeds: list[int]) -> str:
+def seed_ranges(seeds: list[int]) -> str:
     """Seeds as runs of consecutive values: "0..299, 500000..500099"."""
     runs: list[list[int]] = []
     for s in sorted(seeds):
@@ -29,8 +29,9 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         f"# Policy checkpoint `{checkpoint.name}` ({cfg['variant']})",
         "",
         f"- command: `{command}`",
-        f"- training episodes: {len(ckpt['train_seeds'])} (seeds {_ranges(ckpt['train_seeds'])})",
-        f"- validation episodes (held out): {len(ckpt['val_seeds'])} (seeds {_ranges(ckpt['val_seeds'])})",
+        f"- training episodes: {len(ckpt['train_seeds'])} (seeds {seed_ranges(ckpt['train_seeds'])})",
+        f"- validation episodes (held out): {len(ckpt['val_seeds'])} "
+        f"(seeds {seed_ranges(ckpt['val_seeds'])})",
         f"- autoencoder steps: {train['ae_steps']} (batch {train['ae_batch']} frames of each modality)",
         f"- policy steps: {state['step']} of {train['steps']} (batch {train['batch']} clips of "
         f"{train['clip_frames']} frames), complete: {state.get('complete', False)}",

@@ -1,0 +1,20 @@
+"""The Draw2Act generator (paper Sec. III), ``--method ours``, at a size two CPU cores can train.
+
+One concept per file, as the policy: ``configuration_generator`` (configs, the
+ablation variants, the ``tiny`` and ``paper`` presets), ``conditioning`` (what a
+case gives the model), ``text_encoder`` (prompt features), ``modeling_generator``
+(the DiT with the fusion block), ``pipeline`` (sampling a case's video),
+``autoencoder_training`` and ``training`` (the two stages of ``train-generator``),
+``validation`` (samples and figures during training), ``checkpoint`` (files,
+loading, release copies) and ``card`` (model cards).
+
+Departures from the paper, each explained where it is made:
+
+- The autoencoder is a per-frame convolutional one trained here (no pretrained
+  3-D causal VAE offline); time is compressed 4x by the patch embedding instead.
+- The network predicts x0, with the epsilon objective's weight truncated
+  (``training``).
+- Offline stand-ins for T5 and DINOv2 by default (``text_encoder``,
+  ``conditioning.object_features``); the real ones load from local weights.
+- Frame 0 of every video is the case's first frame, given to every method.
+"""

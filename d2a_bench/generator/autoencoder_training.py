@@ -1,0 +1,132 @@
+"""Stage 1 of ``train-generator``: the generator's frame autoencoder, resumable.
+
+The same architecture as the policy's (``FrameAutoencoder``), with 16 latent
+channels, trained on single RGB and depth frames with L1 reconstruction, where
+the manipulated object's pixels (dilated by 2 px) weigh ``object_weight`` times
+more: at 8x spatial compression an unweighted L1 lets 5-pixel objects dissolve
+into the table, which the trajectory metric then cannot find.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from d2a_bench.errors import InvalidArgumentError
+from d2a_bench.generator.configuration_generator import GeneratorTrainConfig
+from d2a_bench.generator.data import VideoSet, dilate
+from d2a_bench.policy.configuration_policy import AutoencoderConfig
+from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
+from d2a_bench.policy.training import save_checkpoint
+
+AUTOENCODER_SCHEMA = "d2a-bench/autoencoder/1"
+
+
+def cosine_lr(step: int, total: int, base: float, warmup: int) -> float:
+    """Linear warm-up, then cosine decay to 0 at ``total``."""
+    if step < warmup:
+        return base * (step + 1) / warmup
+    return base * 0.5 * (1 + math.cos(math.pi * min(1.0, (step - warmup) / max(1, total - warmup))))
+
+
+def frame_batch(data: VideoSet, batch: int, rng: np.random.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+    """``batch`` random RGB frames and as many depth frames, with their object masks.
+
+    Returns:
+        frames (2B, 3, H, W) in [0, 1] (depth repeated to 3 channels), mask (2B, 1, H, W) float.
+    """
+    e = rng.integers(0, data.rgb.shape[0], batch)
+    i = rng.integers(0, data.rgb.shape[1], batch)
+    rgb = torch.from_numpy(data.rgb[e, i]).permute(0, 3, 1, 2).float() / 255.0
+    dep = torch.from_numpy(data.depth[e, i].astype(np.float32))[:, None].expand(-1, 3, -1, -1)
+    mask = torch.from_numpy(dilate(data.mask[e, i], 2)).float()[:, None]
+    return torch.cat([rgb, dep]), torch.cat([mask, mask])
+
+
+def load_autoencoder(path: Path) -> tuple[FrameAutoencoder, dict[str, Any]]:
+    """A trained autoencoder from an autoencoder or generator checkpoint."""
+    ckpt = torch.load(path, map_location="cpu", weights_only=False)
+    if ckpt.get("schema") == AUTOENCODER_SCHEMA:
+        cfg = ckpt["autoencoder_config"]
+        state = ckpt["model"]
+    elif "autoencoder" in ckpt:
+        cfg, state = ckpt["autoencoder"]["config"], ckpt["autoencoder"]["model"]
+    else:
+        raise InvalidArgumentError(f"{path} holds no generator autoencoder")
+    ae = FrameAutoencoder(AutoencoderConfig(**{**cfg, "widths": tuple(cfg["widths"])}))
+    ae.load_state_dict(state)
+    return ae.eval(), ckpt.get("state", {})
+
+
+def train_autoencoder(
+    data: VideoSet,
+    config: AutoencoderConfig,
+    train: GeneratorTrainConfig,
+    out: Path,
+    progress: bool = True,
+) -> tuple[FrameAutoencoder, dict[str, Any]]:
+    """Trains (or resumes) the autoencoder checkpoint at ``out``; returns it and its log."""
+    from dataclasses import asdict
+
+    torch.manual_seed(train.seed)
+    ae = FrameAutoencoder(config)
+    opt = torch.optim.AdamW(ae.parameters(), lr=train.ae_lr)
+    state: dict[str, Any] = {"step": 0, "log": [], "wall_s": 0.0, "complete": False}
+    if out.is_file():
+        ckpt = torch.load(out, map_location="cpu", weights_only=False)
+        if ckpt.get("schema") != AUTOENCODER_SCHEMA or ckpt["autoencoder_config"] != asdict(config):
+            raise InvalidArgumentError(
+                f"{out} is not an autoencoder of this config; remove it or pick another --out"
+            )
+        ae.load_state_dict(ckpt["model"])
+        opt.load_state_dict(ckpt["optimizer"])
+        state = ckpt["state"]
+    rng = np.random.default_rng(train.seed + 7919 * state["step"])
+
+    def checkpoint() -> None:
+        save_checkpoint(
+            out,
+            {
+                "schema": AUTOENCODER_SCHEMA,
+                "autoencoder_config": asdict(config),
+                "model": ae.state_dict(),
+                "optimizer": opt.state_dict(),
+                "state": state,
+                "train_seeds": list(data.seeds),
+            },
+        )
+
+    started = time.monotonic() - state["wall_s"]
+    bar = tqdm(total=train.ae_steps, initial=state["step"], desc="autoencoder", disable=not progress)
+    running = None
+    while state["step"] < train.ae_steps:
+        x, mask = frame_batch(data, train.ae_batch // 2, rng)
+        for group in opt.param_groups:
+            group["lr"] = cosine_lr(state["step"], train.ae_steps, train.ae_lr, 50)
+        err = (ae(x) - x).abs()
+        loss = (err * (1 + train.object_weight * mask)).mean() / (1 + train.object_weight * mask.mean())
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        state["step"] += 1
+        l1 = err.mean().item()
+        running = l1 if running is None else 0.95 * running + 0.05 * l1
+        bar.update()
+        bar.set_postfix(l1=f"{running:.4f}")
+        if state["step"] % train.checkpoint_every == 0 or state["step"] == train.ae_steps:
+            state["wall_s"] = time.monotonic() - started
+            obj = float((err.detach() * mask).sum() / (3 * mask.sum()).clamp(min=1))
+            state["log"].append({"step": state["step"], "l1": running, "object_l1": obj})
+            state["complete"] = state["step"] >= train.ae_steps
+            checkpoint()
+    bar.close()
+    if not state["complete"]:
+        state["complete"] = True
+        checkpoint()
+    return ae.eval(), state

@@ -1,0 +1,53 @@
+"""Model cards for generator checkpoints, written from what the checkpoint recorded."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from d2a_bench.generator.checkpoint import read_checkpoint
+from d2a_bench.generator.configuration_generator import get_variant
+from d2a_bench.policy.card import seed_ranges
+
+
+def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = None) -> str:
+    """Markdown: command, data seeds, steps, wall time and the validation figures of the run."""
+    ckpt = read_checkpoint(checkpoint)
+    state, cfg, train = ckpt["state"], ckpt["generator_config"], ckpt["train_config"]
+    params = sum(v.numel() for v in ckpt["model"].values())
+    ae_params = sum(v.numel() for v in ckpt["autoencoder"].values())
+    ae = state.get("autoencoder", {})
+    ae_log = (ae.get("log") or [{}])[-1]
+    vals = [e for e in state["log"] if "val_policy_joint_mae_rad" in e]
+    lines = [
+        f"# Generator checkpoint `{checkpoint.name}` ({get_variant(cfg['variant']).label})",
+        "",
+        f"- command: `{command}`",
+        f"- training episodes: {len(ckpt['train_seeds'])} (seeds {seed_ranges(ckpt['train_seeds'])})",
+        f"- validation cases (held out): {len(ckpt['val_seeds'])} (seeds {seed_ranges(ckpt['val_seeds'])})",
+        f"- autoencoder: {ae.get('step', '?')} steps (batch {train['ae_batch']} frames, half of them depth), "
+        f"{ae.get('wall_s', 0) / 60:.1f} min, L1 {ae_log.get('l1', float('nan')):.4f}, "
+        f"on the object {ae_log.get('object_l1', float('nan')):.4f}"
+        + (f"; reused from `{ae['from']}`" if "from" in ae else ""),
+        f"- denoiser steps: {state['step']} of {train['steps']} (batch {train['batch']} videos), "
+        f"complete: {state.get('complete', False)}",
+        f"- denoiser wall time: {state['wall_s'] / 60:.1f} min on 2 CPU cores",
+        f"- parameters: denoiser {params / 1e6:.2f} M, autoencoder {ae_params / 1e6:.2f} M",
+        f"- DiT: width {cfg['dim']}, {cfg['depth_layers']} blocks, {cfg['heads']} heads, patches "
+        f"{cfg['temporal_patch']}x{cfg['patch']}x{cfg['patch']} latent cells, "
+        f"{cfg['sample_steps']} sampler steps",
+        "",
+        "## Validation during training (held-out cases, sampled)",
+        "",
+        "| step | loss | pixel L1 | trajectory L1 [px] | policy joint MAE, joints 1-6 [rad] |",
+        "|---|---|---|---|---|",
+        *[
+            f"| {e['step']} | {e['loss']:.4f} | {e['val_pixel_l1']:.4f} | {e['val_traj_l1_px']:.2f} | "
+            f"{e['val_policy_joint_mae_rad']:.4f} |"
+            for e in vals
+        ],
+        "",
+    ]
+    for key, value in (extra or {}).items():
+        lines += [f"## {key}", "", str(value), ""]
+    return "\n".join(lines)

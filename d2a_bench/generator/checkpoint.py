@@ -1,0 +1,88 @@
+"""Generator checkpoints: what a training run writes, and loading one into a pipeline."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from d2a_bench.errors import D2AError
+from d2a_bench.generator.configuration_generator import GeneratorConfig
+from d2a_bench.generator.modeling_generator import Draw2ActDiT
+from d2a_bench.generator.pipeline import Draw2ActPipeline
+from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
+from d2a_bench.policy.training import save_checkpoint
+
+GENERATOR_SCHEMA = "d2a-bench/generator/1"
+SHIPPED_DIR = Path(__file__).resolve().parent / "checkpoints"
+"""Shipped generator checkpoints, ``<variant>.pt`` with a model card ``<variant>.md`` beside each."""
+
+
+class GeneratorCheckpointError(D2AError):
+    """A generator checkpoint is missing, corrupt, or of another version."""
+
+
+def resolve_generator(name_or_path: str | Path) -> Path:
+    """A variant name names a shipped checkpoint; anything else is a path."""
+    shipped = SHIPPED_DIR / f"{name_or_path}.pt"
+    if "/" not in str(name_or_path) and shipped.is_file():
+        return shipped
+    return Path(name_or_path)
+
+
+def file_digest(path: Path) -> str:
+    """A short content hash of a checkpoint file (what the evaluator's video cache keys on)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()[:16]
+
+
+def read_checkpoint(path: Path) -> dict[str, Any]:
+    if not path.is_file():
+        raise GeneratorCheckpointError(
+            f"no generator checkpoint at {path}; train one with d2a-bench train-generator"
+        )
+    try:
+        ckpt = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as exc:  # torch raises several unrelated types for a corrupt file
+        raise GeneratorCheckpointError(f"{path} is not a readable checkpoint ({exc})") from exc
+    if not isinstance(ckpt, dict) or ckpt.get("schema") != GENERATOR_SCHEMA:
+        raise GeneratorCheckpointError(
+            f"{path} is not a d2a-bench generator checkpoint of schema {GENERATOR_SCHEMA}"
+        )
+    return ckpt
+
+
+def load_generator(name_or_path: str | Path, threads: int | None = None) -> Draw2ActPipeline:
+    """A trained generator, by shipped variant name (``full``, ...) or checkpoint path."""
+    ckpt = read_checkpoint(resolve_generator(name_or_path))
+    if threads:
+        torch.set_num_threads(threads)
+    cfg = GeneratorConfig.from_dict(ckpt["generator_config"])
+    text = Draw2ActPipeline.text_encoder(cfg)
+    model = Draw2ActDiT(cfg, text.dim)
+    model.load_state_dict({k: v.float() for k, v in ckpt["model"].items()})
+    ae = FrameAutoencoder(cfg.autoencoder)
+    ae.load_state_dict({k: v.float() for k, v in ckpt["autoencoder"].items()})
+    return Draw2ActPipeline(cfg, ae, model, text)
+
+
+def export_release(checkpoint: Path, release: Path) -> Path:
+    """A shippable copy: weights in float16 (sampling runs in float32), configs and logs, no optimizer."""
+    ckpt = read_checkpoint(checkpoint)
+    keep = {
+        k: ckpt[k]
+        for k in ("schema", "generator_config", "train_config", "state", "train_seeds", "val_seeds")
+    }
+    keep["model"] = {k: v.half() if v.is_floating_point() else v for k, v in ckpt["model"].items()}
+    keep["autoencoder"] = {
+        k: v.half() if v.is_floating_point() else v for k, v in ckpt["autoencoder"].items()
+    }
+    release.parent.mkdir(parents=True, exist_ok=True)
+    save_checkpoint(release, keep)
+    return release

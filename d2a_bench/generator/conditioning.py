@@ -1,0 +1,61 @@
+"""What the generator is conditioned on, built from a ``Case`` alone (training and inference alike)."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from d2a_bench.conditioning.case import Case
+from d2a_bench.conditioning.object_features import ObjectEncoder, get_encoder, propagate_features
+from d2a_bench.generator.configuration_generator import GeneratorConfig
+
+_POINT = re.compile(r" (at|to) (blue|red|green) point \(\d+, \d+\)")
+
+
+def strip_coordinates(prompt: str) -> str:
+    """The prompt without its pixel coordinates (for the variants that see no point information).
+
+    "The robotic arm at blue point (64, 20) moves to the red cube at red point (40, 90), ..."
+    becomes "The robotic arm moves to the red cube, ...".
+    """
+    return _POINT.sub(lambda m: "" if m.group(1) == "at" else " to its destination", prompt)
+
+
+@dataclass(frozen=True, eq=False)
+class Conditions:
+    """One case's conditioning, before any network."""
+
+    reference: NDArray[np.uint8]
+    """(H, W, 3) reference image (the variant's: first frame, point, 2-D or 3-D trajectory image)."""
+    prompt: str
+    object_features: NDArray[np.float32] | None
+    """(C, n, h, w): the object's features along the trajectory at the token grid's time and
+    the latent grid's space; None for variants without them."""
+
+
+def object_encoder(config: GeneratorConfig) -> ObjectEncoder:
+    if config.object_encoder == "patch-projection":
+        return get_encoder("patch-projection", dim=config.object_dim)
+    return get_encoder(config.object_encoder)
+
+
+def case_conditions(case: Case, config: GeneratorConfig, encoder: ObjectEncoder | None = None) -> Conditions:
+    """The conditions of ``case`` for the variant of ``config``."""
+    spec = config.spec
+    prompt = case.prompt if spec.coordinates_in_prompt else strip_coordinates(case.prompt)
+    features = None
+    if spec.object_features:
+        size = config.autoencoder.latent_size
+        # Frames 1 .. N-1 are generated, so features cover those frames only.
+        features = propagate_features(
+            case.first_rgb,
+            case.mask,
+            case.trajectory[1:],
+            encoder or object_encoder(config),
+            latent_size=(size, size),
+            latent_frames=config.latent_frames,
+        )
+    return Conditions(case.references[spec.reference], prompt, features)

@@ -1,0 +1,165 @@
+"""Typed configurations of the Draw2Act generator (``ours``), its variants and its training."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+from d2a_bench.errors import InvalidArgumentError
+from d2a_bench.policy.configuration_policy import AutoencoderConfig
+
+
+@dataclass(frozen=True)
+class Variant:
+    """Which conditions one ablation of the paper's Tables 2-3 gives the denoiser."""
+
+    reference: str
+    """Key of ``Case.references``: the image encoded as the reference-frame latent."""
+    depth: bool
+    """Co-generate the depth video (the "multimodal" rows)."""
+    object_features: bool
+    """Fuse the object features propagated along the trajectory into every block."""
+    coordinates_in_prompt: bool
+    """Keep the prompt's pixel coordinates (the first-frame rows see no point information)."""
+    label: str
+
+
+VARIANTS: dict[str, Variant] = {
+    "first-frame": Variant("first_frame", False, False, False, "first frame RGB (I2V)"),
+    "first-frame-depth": Variant("first_frame", True, False, False, "first frame, RGB + depth"),
+    "point": Variant("point_frame", True, False, True, "point image"),
+    "trajectory-2d": Variant("trajectory_2d", True, False, True, "2-D trajectory image"),
+    "trajectory-3d": Variant("trajectory_3d", True, False, True, "3-D trajectory image"),
+    "full": Variant("trajectory_3d", True, True, True, "3-D trajectory + object features (full)"),
+}
+"""The ablations, weakest conditioning first; ``full`` is Draw2Act."""
+
+
+def get_variant(name: str) -> Variant:
+    if name not in VARIANTS:
+        raise InvalidArgumentError(f"unknown generator variant {name!r}; choose one of {', '.join(VARIANTS)}")
+    return VARIANTS[name]
+
+
+@dataclass(frozen=True)
+class GeneratorConfig:
+    """The latent video DiT (see ``modeling_generator``) and what it is conditioned on."""
+
+    variant: str = "full"
+    autoencoder: AutoencoderConfig = field(
+        default_factory=lambda: AutoencoderConfig(latent_channels=4, widths=(32, 64))
+    )
+    """The generator's autoencoder: the policy's architecture at 4x spatial compression, 4
+    channels (32x32x4 latents at 128x128). The policy's own (8x, 8 channels) dissolved the
+    5-pixel objects; 8x with 16 channels kept less of them than this after the same training."""
+    frames: int = 49
+    """Video length; frame 0 is the case's first frame, frames 1 .. frames-1 are generated."""
+    temporal_patch: int = 4
+    """Frames per token (CogVideoX's VAE compresses time 4x; here the patch embedding does)."""
+    patch: int = 8
+    """Latent pixels per token side (8 on the 32x32 latent grid: 4x4 tokens per token frame)."""
+    dim: int = 192
+    depth_layers: int = 8
+    heads: int = 4
+    mlp_ratio: float = 4.0
+    text_dim: int = 64
+    """Width of the text encoder's token features."""
+    text_encoder: str = "offline"
+    """``offline`` (the default, no weights) or ``t5`` (local T5 weights, see ``text_encoder``)."""
+    object_encoder: str = "patch-projection"
+    """``patch-projection`` (offline default) or ``dinov2`` (local weights)."""
+    object_dim: int = 64
+    """Channels of the object features (``patch-projection`` only; DINOv2 gives 1024)."""
+    train_timesteps: int = 1000
+    beta_schedule: str = "squaredcos_cap_v2"
+    sample_steps: int = 10
+    """Sampler steps at inference (DPM-Solver++)."""
+    depth_near_m: float = 0.85
+    depth_far_m: float = 2.0
+    """Depth is clipped to [near, far] and scaled to [0, 1] before encoding (as the policy does)."""
+
+    def __post_init__(self) -> None:
+        get_variant(self.variant)
+        if (self.frames - 1) % self.temporal_patch:
+            raise InvalidArgumentError("frames - 1 must be a multiple of temporal_patch")
+        if self.autoencoder.latent_size % self.patch:
+            raise InvalidArgumentError("the latent size must be a multiple of the patch size")
+        if self.dim % self.heads:
+            raise InvalidArgumentError("dim must be a multiple of heads")
+        if self.sample_steps < 1:
+            raise InvalidArgumentError("sample_steps must be at least 1")
+
+    @property
+    def spec(self) -> Variant:
+        return get_variant(self.variant)
+
+    @property
+    def latent_frames(self) -> int:
+        """Token frames per generated modality."""
+        return (self.frames - 1) // self.temporal_patch
+
+    @property
+    def tokens_per_frame(self) -> int:
+        return (self.autoencoder.latent_size // self.patch) ** 2
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)
+
+    @staticmethod
+    def from_dict(data: dict[str, Any]) -> GeneratorConfig:
+        ae = AutoencoderConfig(**{**data["autoencoder"], "widths": tuple(data["autoencoder"]["widths"])})
+        return GeneratorConfig(**{**data, "autoencoder": ae})
+
+    def with_variant(self, variant: str) -> GeneratorConfig:
+        return replace(self, variant=variant)
+
+
+def preset(name: str, variant: str = "full") -> GeneratorConfig:
+    """``tiny`` (trains on 2 CPU cores in about two hours) or ``paper`` (the paper's scale).
+
+    ``paper``: 49 frames at 320x320, a 42-layer DiT of width 3072 with 48 heads (CogVideoX-Fun-5B's
+    transformer), 2x2 latent patches, T5 text features and DINOv2 object features; for GPUs.
+    """
+    if name == "tiny":
+        return GeneratorConfig(variant=variant)
+    if name == "paper":
+        return GeneratorConfig(
+            variant=variant,
+            autoencoder=AutoencoderConfig(image_size=320, latent_channels=16, widths=(64, 128, 256)),
+            patch=2,
+            dim=3072,
+            depth_layers=42,
+            heads=48,
+            text_dim=4096,
+            text_encoder="t5",
+            object_encoder="dinov2",
+            object_dim=1024,
+            sample_steps=50,
+        )
+    raise InvalidArgumentError(f"unknown generator config {name!r}; choose tiny or paper")
+
+
+@dataclass(frozen=True)
+class GeneratorTrainConfig:
+    """How ``train-generator`` trains; recorded in every checkpoint and model card."""
+
+    ae_steps: int = 1200
+    ae_batch: int = 16
+    ae_lr: float = 1e-3
+    object_weight: float = 20.0
+    """Extra L1 weight on the manipulated object's pixels: small objects vanish otherwise."""
+    steps: int = 3000
+    batch: int = 8
+    lr: float = 4e-4
+    weight_decay: float = 0.01
+    warmup_steps: int = 100
+    min_snr_gamma: float = 5.0
+    """Min-SNR weighting of the x0 loss (see ``training``)."""
+    val_every: int = 500
+    checkpoint_every: int = 100
+    val_cases: int = 4
+    seed: int = 0
+    threads: int = 2
+
+    def to_dict(self) -> dict[str, Any]:
+        return asdict(self)

@@ -1,0 +1,74 @@
+"""Training data for the generator: a dataset's episodes in memory, with each episode's case."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from d2a_bench.camera import relative_depth
+from d2a_bench.conditioning.case import Case, case_from_episode
+from d2a_bench.config import DepthConfig
+from d2a_bench.dataset.reader import iter_episodes
+from d2a_bench.errors import DatasetError
+from d2a_bench.generator.configuration_generator import GeneratorConfig
+
+
+@dataclass(frozen=True, eq=False)
+class VideoSet:
+    """Episodes as arrays, plus the case each one makes (what the generator may see)."""
+
+    rgb: NDArray[np.uint8]
+    """(E, N, H, W, 3)"""
+    depth: NDArray[np.float16]
+    """(E, N, H, W) relative depth in [0, 1] (the config's near/far)."""
+    mask: NDArray[np.bool_]
+    """(E, N, H, W) the manipulated object."""
+    joints: NDArray[np.float64]
+    """(E, N, 7) the expert's joint angles [rad] (validation compares the policy's reading)."""
+    cases: tuple[Case, ...]
+    seeds: tuple[int, ...]
+
+    def __len__(self) -> int:
+        return len(self.seeds)
+
+
+def load_videos(root: Path, config: GeneratorConfig, limit: int | None = None) -> VideoSet:
+    """Decodes a dataset's successful episodes of ``config.frames`` frames at its image size."""
+    depth_cfg = DepthConfig(config.depth_near_m, config.depth_far_m)
+    rgb, dep, mask, joints, cases, seeds = [], [], [], [], [], []
+    for ep in iter_episodes(Path(root)):
+        if ep.n_frames != config.frames or ep.rgb.shape[1] != config.autoencoder.image_size:
+            raise DatasetError(
+                f"{root}: episodes of {ep.n_frames} frames at {ep.rgb.shape[2]}x{ep.rgb.shape[1]}; the "
+                f"generator config wants {config.frames} at {config.autoencoder.image_size}x"
+                f"{config.autoencoder.image_size}"
+            )
+        rgb.append(ep.rgb)
+        dep.append(relative_depth(ep.depth_m, depth_cfg).astype(np.float16))
+        mask.append(ep.mask)
+        joints.append(ep.joints)
+        cases.append(case_from_episode(ep, f"seed_{ep.seed}")[0])
+        seeds.append(ep.seed)
+        if limit is not None and len(seeds) >= limit:
+            break
+    if not seeds:
+        raise DatasetError(f"{root} holds no successful episodes to train on")
+    return VideoSet(
+        np.stack(rgb), np.stack(dep), np.stack(mask), np.stack(joints), tuple(cases), tuple(seeds)
+    )
+
+
+def dilate(mask: NDArray[np.bool_], pixels: int) -> NDArray[np.bool_]:
+    """Boolean dilation by a square of half-size ``pixels`` over the last two axes."""
+    out = mask.copy()
+    for _ in range(pixels):
+        grown = out.copy()
+        grown[..., 1:, :] |= out[..., :-1, :]
+        grown[..., :-1, :] |= out[..., 1:, :]
+        grown[..., :, 1:] |= out[..., :, :-1]
+        grown[..., :, :-1] |= out[..., :, 1:]
+        out = grown
+    return out

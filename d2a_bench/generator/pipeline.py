@@ -1,0 +1,121 @@
+"""From a case to a video with a trained generator: encode the conditions, sample, decode.
+
+Sampling uses diffusers' DPM-Solver++ (``DPMSolverMultistepScheduler``) with
+the training noise schedule and ``config.sample_steps`` steps. Frame 0 of the
+output is the case's own first frame (RGB and depth), as every method is given
+it; frames 1 .. N-1 are generated.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+
+from d2a_bench.conditioning.case import Case
+from d2a_bench.generator.conditioning import Conditions, case_conditions, object_encoder
+from d2a_bench.generator.configuration_generator import GeneratorConfig
+from d2a_bench.generator.modeling_generator import Draw2ActDiT
+from d2a_bench.generator.text_encoder import TextEncoder, get_text_encoder
+from d2a_bench.methods.base import Video
+from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
+
+
+def noise_schedule(config: GeneratorConfig) -> dict[str, Any]:
+    """The scheduler arguments training and sampling share."""
+    return {
+        "num_train_timesteps": config.train_timesteps,
+        "beta_schedule": config.beta_schedule,
+        "prediction_type": "sample",
+    }
+
+
+def sampler(config: GeneratorConfig) -> Any:
+    from diffusers import DPMSolverMultistepScheduler
+
+    return DPMSolverMultistepScheduler(**noise_schedule(config), algorithm_type="dpmsolver++")
+
+
+def image_tensor(image: NDArray[np.uint8]) -> torch.Tensor:
+    """(H, W, 3) uint8 -> (1, 3, H, W) in [0, 1]."""
+    return torch.from_numpy(np.array(image, copy=True)).permute(2, 0, 1).float()[None] / 255.0
+
+
+class Draw2ActPipeline:
+    """A trained generator ready to make videos; build it with ``generator.checkpoint.load_generator``."""
+
+    def __init__(
+        self, config: GeneratorConfig, autoencoder: FrameAutoencoder, model: Draw2ActDiT, text: TextEncoder
+    ) -> None:
+        self.config = config
+        self.autoencoder = autoencoder.eval()
+        self.model = model.eval()
+        self.text = text
+        self.objects = object_encoder(config) if config.spec.object_features else None
+
+    @staticmethod
+    def text_encoder(config: GeneratorConfig) -> TextEncoder:
+        return get_text_encoder(config.text_encoder, config.text_dim)
+
+    def condition_tensors(self, conditions: list[Conditions]) -> dict[str, torch.Tensor | None]:
+        """The denoiser's conditioning inputs for a batch of cases (normalised reference latent etc.)."""
+        model = self.model
+        refs = torch.cat([image_tensor(c.reference) for c in conditions])
+        with torch.no_grad():
+            z = self.autoencoder.encode(refs)
+        mean, std = model.latent_mean[0][None, :, None, None], model.latent_std[0][None, :, None, None]
+        prompts = [self.text.encode(c.prompt) for c in conditions]
+        objects = None
+        if self.config.spec.object_features:
+            objects = torch.from_numpy(np.stack([c.object_features for c in conditions]))  # type: ignore[misc]
+        return {
+            "reference": (z - mean) / std,
+            "text": torch.from_numpy(np.stack([p.features for p in prompts])),
+            "text_valid": torch.from_numpy(np.stack([p.valid for p in prompts])),
+            "objects": objects,
+        }
+
+    @torch.no_grad()
+    def sample_latents(
+        self, cond: dict[str, torch.Tensor | None], generator: torch.Generator
+    ) -> torch.Tensor:
+        """(B, M, C, T, h, w) normalised clean latents sampled for the conditions."""
+        cfg = self.config
+        ref = cond["reference"]
+        assert ref is not None
+        b = ref.shape[0]
+        size = cfg.autoencoder.latent_size
+        shape = (b, self.model.modalities, cfg.autoencoder.latent_channels, cfg.frames - 1, size, size)
+        x = torch.randn(shape, generator=generator)
+        scheduler = sampler(cfg)
+        scheduler.set_timesteps(cfg.sample_steps)
+        for t in scheduler.timesteps:
+            pred = self.model(x, t.expand(b), ref, cond["text"], cond["text_valid"], cond["objects"])
+            x = scheduler.step(pred, t, x).prev_sample
+        return x
+
+    @torch.no_grad()
+    def decode(self, latents: torch.Tensor, case: Case) -> Video:
+        """Normalised latents (M, C, T, h, w) of one case -> its video, frame 0 from the case."""
+        model, cfg = self.model, self.config
+        frames = []
+        for k in range(latents.shape[0]):
+            z = latents[k].transpose(0, 1) * model.latent_std[k][None, :, None, None]
+            z = z + model.latent_mean[k][None, :, None, None]
+            frames.append(self.autoencoder.decode(z).clamp(0, 1))
+        rgb = (frames[0].permute(0, 2, 3, 1).numpy() * 255 + 0.5).astype(np.uint8)
+        rgb = np.concatenate([case.first_rgb[None], rgb])
+        depth = None
+        if len(frames) > 1:
+            rel = frames[1].mean(1).numpy()
+            depth_m = cfg.depth_near_m + rel * (cfg.depth_far_m - cfg.depth_near_m)
+            depth = np.concatenate([case.first_depth_m[None], depth_m]).astype(np.float32)
+        return Video(rgb=rgb, depth_m=depth)
+
+    def generate(self, case: Case, seed: int = 0) -> Video:
+        """One video for ``case``; ``seed`` fixes the sampler's noise."""
+        cond = self.condition_tensors([case_conditions(case, self.config, self.objects)])
+        latents = self.sample_latents(cond, torch.Generator().manual_seed(seed))
+        return self.decode(latents[0], case)

@@ -1,0 +1,228 @@
+"""``train-generator``: the autoencoder stage, then the denoiser, with resumable checkpoints.
+
+Objective. The paper trains epsilon prediction with ``||eps - eps_hat||^2``.
+Here the network predicts the clean latents x0 instead: with 4x4x4 latent
+cells per token (1024 values from a 192-wide token) the last layer cannot
+carry per-value noise, but it can carry a clean video. Written in x0,
+``||eps - eps_hat||^2 = SNR(t) ||x0 - x0_hat||^2``; that weight gives the
+high-noise steps, where a 10-step sampler decides the motion, almost none,
+so the loss is ``min(SNR(t) + 1, gamma) ||x0 - x0_hat||^2`` (the v-objective's
+weight, truncated as in Min-SNR weighting, Hang et al. 2023).
+
+The latents of every training video are computed once per run with the
+trained autoencoder and normalised per modality and channel.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+from d2a_bench.errors import InvalidArgumentError
+from d2a_bench.generator.autoencoder_training import cosine_lr, load_autoencoder, train_autoencoder
+from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA
+from d2a_bench.generator.conditioning import case_conditions
+from d2a_bench.generator.configuration_generator import GeneratorConfig, GeneratorTrainConfig
+from d2a_bench.generator.data import VideoSet, load_videos
+from d2a_bench.generator.modeling_generator import Draw2ActDiT
+from d2a_bench.generator.pipeline import Draw2ActPipeline, noise_schedule
+from d2a_bench.generator.validation import validate
+from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
+from d2a_bench.policy.training import save_checkpoint
+
+
+@dataclass(frozen=True, eq=False)
+class LatentSet:
+    """The training set in the denoiser's terms, in memory."""
+
+    videos: torch.Tensor
+    """(E, M, C, T, h, w) normalised latents of frames 1 .. N-1 (M = RGB[, depth])."""
+    cond: dict[str, torch.Tensor | None]
+    """Reference latents, prompt features and object features (``Draw2ActPipeline.condition_tensors``)."""
+
+
+@torch.no_grad()
+def encode_videos(data: VideoSet, ae: FrameAutoencoder, modalities: int, progress: bool) -> torch.Tensor:
+    """Raw (unnormalised) latents (E, M, C, T, h, w) of frames 1 .. N-1."""
+    out = []
+    for e in tqdm(range(len(data)), desc="encode videos", disable=not progress):
+        rgb = torch.from_numpy(data.rgb[e, 1:]).permute(0, 3, 1, 2).float() / 255.0
+        zs = [ae.encode(rgb)]
+        if modalities > 1:
+            dep = torch.from_numpy(data.depth[e, 1:].astype(np.float32))[:, None].expand(-1, 3, -1, -1)
+            zs.append(ae.encode(dep))
+        out.append(torch.stack([z.transpose(0, 1) for z in zs]))
+    return torch.stack(out)
+
+
+def latent_set(data: VideoSet, pipe: Draw2ActPipeline, progress: bool, set_stats: bool) -> LatentSet:
+    model = pipe.model
+    raw = encode_videos(data, pipe.autoencoder, model.modalities, progress)
+    if set_stats:
+        dims = (0, 2, 3, 4)  # over episodes, frames and pixels, per channel
+        for k in range(model.modalities):
+            model.latent_mean[k] = raw[:, k].mean(dims)
+            model.latent_std[k] = raw[:, k].std(dims) + 1e-4
+        if model.modalities == 1:
+            model.latent_mean[1], model.latent_std[1] = model.latent_mean[0], model.latent_std[0]
+    m = model.modalities
+    mean = model.latent_mean[:m][None, :, :, None, None, None]
+    std = model.latent_std[:m][None, :, :, None, None, None]
+    conditions = [case_conditions(c, pipe.config, pipe.objects) for c in data.cases]
+    cond = pipe.condition_tensors(conditions)
+    return LatentSet((raw - mean) / std, cond)
+
+
+def _batch(cond: dict[str, torch.Tensor | None], idx: torch.Tensor) -> dict[str, torch.Tensor | None]:
+    return {k: None if v is None else v[idx] for k, v in cond.items()}
+
+
+def train_generator(
+    data_dir: Path,
+    out: Path,
+    config: GeneratorConfig | None = None,
+    train: GeneratorTrainConfig | None = None,
+    val_dir: Path | None = None,
+    autoencoder_from: Path | None = None,
+    progress: bool = True,
+) -> dict[str, Any]:
+    """Trains (or resumes) the generator checkpoint ``out``.
+
+    Args:
+        data_dir: A dataset from ``d2a-bench generate``.
+        out: Checkpoint file; an unfinished one is resumed, a finished one trained further when
+            ``train.steps`` exceeds its steps. Stage 1 writes ``<out stem>.autoencoder.pt`` beside it.
+        config: The generator (variant included).
+        train: Training settings.
+        val_dir: Held-out episodes for validation samples (never trained on).
+        autoencoder_from: An autoencoder or generator checkpoint whose autoencoder to reuse (skips stage 1).
+
+    Returns:
+        The run's state: steps, wall time and its log of losses and validation figures.
+    """
+    from diffusers import DDPMScheduler
+
+    cfg = config or GeneratorConfig()
+    train = train or GeneratorTrainConfig()
+    torch.set_num_threads(train.threads)
+    torch.manual_seed(train.seed)
+    resumed = read_resumable(out, cfg)  # before the data: a wrong --out fails fast
+    data = load_videos(Path(data_dir), cfg)
+    val = load_videos(Path(val_dir), cfg, limit=train.val_cases) if val_dir else None
+    if val is not None and set(val.seeds) & set(data.seeds):
+        raise InvalidArgumentError("the validation dataset shares seeds with the training dataset")
+
+    if resumed is not None:
+        ae = FrameAutoencoder(cfg.autoencoder)
+        ae.load_state_dict(resumed["autoencoder"])
+        ae_state = resumed["state"].get("autoencoder", {})
+    elif autoencoder_from is not None:
+        ae, ae_state = load_autoencoder(Path(autoencoder_from))
+        ae_state = {**ae_state, "from": str(autoencoder_from)}
+    else:
+        ae, ae_state = train_autoencoder(
+            data, cfg.autoencoder, train, out.with_name(out.stem + ".autoencoder.pt"), progress
+        )
+    ae.requires_grad_(False)
+    ae_state = {k: v for k, v in ae_state.items() if k != "log"} | {"log": ae_state.get("log", [])[-1:]}
+
+    text = Draw2ActPipeline.text_encoder(cfg)
+    model = Draw2ActDiT(cfg, text.dim)
+    pipe = Draw2ActPipeline(cfg, ae, model, text)
+    opt = torch.optim.AdamW(model.parameters(), lr=train.lr, weight_decay=train.weight_decay)
+    state: dict[str, Any] = {"step": 0, "log": [], "wall_s": 0.0, "complete": False, "autoencoder": ae_state}
+    if resumed is not None:
+        model.load_state_dict(resumed["model"])
+        opt.load_state_dict(resumed["optimizer"])
+        state = resumed["state"]
+    lat = latent_set(data, pipe, progress, set_stats=resumed is None)
+    model.train()
+    schedule: Any = DDPMScheduler(**noise_schedule(cfg))  # diffusers' config metaclass hides its attributes
+    alphas = schedule.alphas_cumprod
+    snr = alphas / (1 - alphas)
+    weight = torch.clamp(snr + 1, max=train.min_snr_gamma)
+
+    def checkpoint() -> None:
+        save_checkpoint(
+            out,
+            {
+                "schema": GENERATOR_SCHEMA,
+                "generator_config": cfg.to_dict(),
+                "train_config": train.to_dict(),
+                "autoencoder": ae.state_dict(),
+                "model": model.state_dict(),
+                "optimizer": opt.state_dict(),
+                "state": state,
+                "train_seeds": list(data.seeds),
+                "val_seeds": list(val.seeds) if val else [],
+            },
+        )
+
+    if state["complete"] and state["step"] < train.steps:
+        state["complete"] = False  # asked for more steps: extend the finished run
+    gen = torch.Generator().manual_seed(train.seed + 104729 * state["step"])
+    started = time.monotonic() - state["wall_s"]
+    bar = tqdm(
+        total=train.steps, initial=state["step"], desc=f"generator {cfg.variant}", disable=not progress
+    )
+    running = None
+    while state["step"] < train.steps:
+        idx = torch.randint(0, lat.videos.shape[0], (train.batch,), generator=gen)
+        x0 = lat.videos[idx]
+        noise = torch.randn(x0.shape, generator=gen)
+        t = torch.randint(0, cfg.train_timesteps, (train.batch,), generator=gen)
+        xt = schedule.add_noise(x0, noise, t)
+        c = _batch(lat.cond, idx)
+        for group in opt.param_groups:
+            group["lr"] = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
+        pred = model(xt, t, c["reference"], c["text"], c["text_valid"], c["objects"])
+        per_sample = (pred - x0).pow(2).flatten(1).mean(1)
+        loss = (weight[t] * per_sample).mean()
+        opt.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
+        opt.step()
+        state["step"] += 1
+        running = loss.item() if running is None else 0.98 * running + 0.02 * loss.item()
+        bar.update()
+        bar.set_postfix(loss=f"{running:.4f}")
+        last = state["step"] >= train.steps
+        if val is not None and (state["step"] % train.val_every == 0 or last):
+            model.eval()
+            figures = validate(pipe, val, out.with_name(out.stem + ".samples"), state["step"])
+            model.train()
+            state["log"].append({"step": state["step"], "loss": running, **figures})
+            bar.write(f"step {state['step']}: " + ", ".join(f"{k} {v:.4f}" for k, v in figures.items()))
+        elif state["step"] % train.checkpoint_every == 0:
+            state["log"].append({"step": state["step"], "loss": running})
+        if state["step"] % train.checkpoint_every == 0 or last:
+            state["wall_s"] = time.monotonic() - started
+            state["complete"] = last
+            checkpoint()
+    bar.close()
+    state["wall_s"] = time.monotonic() - started
+    state["complete"] = True
+    checkpoint()
+    out.with_suffix(".log.json").write_text(json.dumps(state["log"], indent=1))
+    return state
+
+
+def read_resumable(out: Path, cfg: GeneratorConfig) -> dict[str, Any] | None:
+    """The checkpoint at ``out`` to resume, None when there is none; refuses one of another config."""
+    if not out.is_file():
+        return None
+    ckpt = torch.load(out, map_location="cpu", weights_only=False)
+    if ckpt.get("schema") != GENERATOR_SCHEMA or ckpt.get("generator_config") != cfg.to_dict():
+        raise InvalidArgumentError(f"{out} was trained with another config or variant; choose a new --out")
+    if "optimizer" not in ckpt:
+        raise InvalidArgumentError(
+            f"{out} is a release checkpoint (no optimizer state) and cannot be resumed"
+        )
+    return ckpt

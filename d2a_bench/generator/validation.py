@@ -1,0 +1,72 @@
+"""Validation during generator training: samples as pictures, and what the policy reads from them.
+
+Loss curves of a diffusion model say little about its videos, so every
+validation samples the held-out cases and reports: pixel L1 against the
+ground-truth frames, the tracker's trajectory error, and the joint error of
+the shipped policy reading the sample (the quantity replay depends on).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+from PIL import Image
+
+from d2a_bench.generator.data import VideoSet
+from d2a_bench.generator.pipeline import Draw2ActPipeline
+from d2a_bench.metrics.scores import trajectory_l1_px
+from d2a_bench.metrics.tracker import track_object
+
+PICTURE_FRAMES = (0, 8, 16, 24, 32, 40, 48)
+
+
+def _depth_rgb(rel: NDArray[np.floating]) -> NDArray[np.uint8]:
+    g = (np.clip(rel, 0, 1) * 255).astype(np.uint8)
+    return np.repeat(g[..., None], 3, -1)
+
+
+def sample_strip(
+    reference: NDArray[np.uint8],
+    rgb: NDArray[np.uint8],
+    depth_rel: NDArray[np.floating] | None,
+    truth_rgb: NDArray[np.uint8],
+) -> NDArray[np.uint8]:
+    """Rows: reference + generated RGB frames; generated depth; ground truth."""
+    idx = [i for i in PICTURE_FRAMES if i < len(rgb)]
+    blank = np.full_like(reference, 255)
+    rows = [np.concatenate([reference, *rgb[idx]], 1)]
+    if depth_rel is not None:
+        rows.append(np.concatenate([blank, *(_depth_rgb(depth_rel[i]) for i in idx)], 1))
+    rows.append(np.concatenate([blank, *truth_rgb[idx]], 1))
+    return np.concatenate(rows, 0)
+
+
+def validate(pipe: Draw2ActPipeline, val: VideoSet, folder: Path, step: int) -> dict[str, float]:
+    """Samples every case of ``val``; writes ``folder/step_<step>.png``; returns the figures."""
+    from d2a_bench.policy.inference import load_policy, predict
+
+    cfg = pipe.config
+    policy = load_policy("rgbd" if cfg.spec.depth else "rgb")
+    strips, l1, traj, joint = [], [], [], []
+    for e, case in enumerate(val.cases):
+        video = pipe.generate(case, seed=e)
+        l1.append(float(np.abs(video.rgb.astype(np.float32) - val.rgb[e]).mean() / 255.0))
+        track = track_object(video.rgb, case.mask)
+        traj.append(trajectory_l1_px(case.trajectory, track.points))
+        with torch.no_grad():
+            read = predict(policy, video.rgb, video.depth_m)
+        joint.append(float(np.abs(read.joints[:, :6] - val.joints[e, :, :6]).mean()))
+        rel = None
+        if video.depth_m is not None:
+            rel = (video.depth_m - cfg.depth_near_m) / (cfg.depth_far_m - cfg.depth_near_m)
+        strips.append(sample_strip(case.references[cfg.spec.reference], video.rgb, rel, val.rgb[e]))
+    folder.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(np.concatenate(strips, 0)).save(folder / f"step_{step:06d}.png")
+    return {
+        "val_pixel_l1": float(np.mean(l1)),
+        "val_traj_l1_px": float(np.mean(traj)),
+        "val_policy_joint_mae_rad": float(np.mean(joint)),
+    }

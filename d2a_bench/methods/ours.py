@@ -1,0 +1,69 @@
+"""``ours``: the Draw2Act generator trained here (``d2a_bench.generator``), any of its variants."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from d2a_bench.conditioning.case import Case
+from d2a_bench.errors import InvalidArgumentError
+from d2a_bench.methods.base import MethodError, Video, VideoGenerator
+
+
+class Ours(VideoGenerator):
+    """Options: ``variant`` (``full`` by default, or an ablation of ``generator.VARIANTS``),
+    ``checkpoint`` (default: the shipped checkpoint of that variant), ``steps`` (sampler steps),
+    ``seed`` (sampler noise; the case's index is added) and ``threads`` (torch threads per worker)."""
+
+    name = "ours"
+
+    def __init__(
+        self,
+        variant: str = "full",
+        checkpoint: str | None = None,
+        steps: str | int | None = None,
+        seed: str | int = 0,
+        threads: str | int = 1,
+    ) -> None:
+        from dataclasses import replace
+
+        from d2a_bench.generator.checkpoint import load_generator, resolve_generator
+        from d2a_bench.generator.configuration_generator import get_variant
+
+        spec = get_variant(variant)
+        self.checkpoint = resolve_generator(checkpoint or variant)
+        self.pipeline = load_generator(self.checkpoint, threads=int(threads))
+        if self.pipeline.config.variant != variant:
+            raise InvalidArgumentError(
+                f"{self.checkpoint} is a {self.pipeline.config.variant!r} generator, not {variant!r}"
+            )
+        if steps is not None:
+            if int(steps) < 1:
+                raise InvalidArgumentError("the ours method's steps must be at least 1")
+            self.pipeline.config = replace(self.pipeline.config, sample_steps=int(steps))
+        self.variant = variant
+        self.seed = int(seed)
+        self.outputs_depth = spec.depth  # type: ignore[misc]
+        self.label = f"ours: Draw2Act tiny, {spec.label}"  # type: ignore[misc]
+
+    def config(self) -> dict[str, Any]:
+        from d2a_bench.generator.checkpoint import file_digest
+
+        return {
+            "variant": self.variant,
+            "checkpoint": file_digest(self.checkpoint),
+            "steps": self.pipeline.config.sample_steps,
+            "seed": self.seed,
+        }
+
+    def generate(self, case: Case, truth: Video | None = None) -> Video:
+        size = self.pipeline.config.autoencoder.image_size
+        if (case.height, case.width) != (size, size):
+            raise MethodError(
+                f"this generator makes {size}x{size} videos; the case is {case.width}x{case.height}"
+            )
+        if case.n_frames != self.pipeline.config.frames:
+            raise MethodError(
+                f"this generator makes {self.pipeline.config.frames} frames; the case has {case.n_frames}"
+            )
+        index = int(case.case_id.rsplit("_", 1)[-1]) if case.case_id.rsplit("_", 1)[-1].isdigit() else 0
+        return self.pipeline.generate(case, seed=self.seed + index)
