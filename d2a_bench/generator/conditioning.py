@@ -34,6 +34,10 @@ class Conditions:
     object_features: NDArray[np.float32] | None
     """(C, n, h, w): the object's features along the trajectory at the token grid's time and
     the latent grid's space; None for variants without them."""
+    first_rgb: NDArray[np.uint8]
+    """(H, W, 3) the case's first frame, the base the denoiser's output is added to."""
+    first_depth: NDArray[np.float32]
+    """(H, W) the first depth frame, relative (the config's near/far) in [0, 1]."""
 
 
 def object_encoder(config: GeneratorConfig) -> ObjectEncoder:
@@ -58,4 +62,6 @@ def case_conditions(case: Case, config: GeneratorConfig, encoder: ObjectEncoder 
             latent_size=(size, size),
             latent_frames=config.latent_frames,
         )
-    return Conditions(case.references[spec.reference], prompt, features)
+    near, far = config.depth_near_m, config.depth_far_m
+    first_depth = np.clip((case.first_depth_m - near) / (far - near), 0.0, 1.0).astype(np.float32)
+    return Conditions(case.references[spec.reference], prompt, features, case.first_rgb, first_depth)

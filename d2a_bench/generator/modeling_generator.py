@@ -14,8 +14,12 @@ cross-attention to the prompt's token features; an MLP. The object features
 enter after their own patch embedding, a spatial downsampling to the token
 grid (time is already at the token rate, see ``conditioning``).
 
-The network predicts the clean latents x0 (diffusers' ``prediction_type="sample"``);
-``training`` explains why and how its loss relates to the paper's epsilon objective.
+The network predicts the clean latents x0 (diffusers' ``prediction_type="sample"``)
+as the first frame's latents held over time plus a learned change: most of a
+robot video is the static scene, and with the head zero-initialised the
+untrained model starts as "copy the first frame", so the capacity of the
+narrow per-token head goes to what moves. ``training`` explains the choice of
+x0 and how its loss relates to the paper's epsilon objective.
 """
 
 from __future__ import annotations
@@ -166,6 +170,7 @@ class Draw2ActDiT(nn.Module):
         text: torch.Tensor,
         text_valid: torch.Tensor,
         objects: torch.Tensor | None = None,
+        base: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """Predicts the clean latents.
 
@@ -176,6 +181,8 @@ class Draw2ActDiT(nn.Module):
             reference: (B, C, h, w) normalised reference-frame latent.
             text: (B, L, text_dim) prompt token features; ``text_valid`` (B, L) marks real tokens.
             objects: (B, object_dim, T / temporal_patch, h, w) object features (full variant).
+            base: (B, M, C, h, w) normalised latents of the first frame (RGB[, depth]); the
+                prediction is ``base`` (held over time) plus the network's output.
 
         Returns:
             (B, M, C, T, h, w) predicted clean latents.
@@ -203,4 +210,7 @@ class Draw2ActDiT(nn.Module):
         s, sh = self.ada_out(c)[:, None].chunk(2, -1)
         h = self.norm_out(h) * (1 + s) + sh
         outs = [self._unembed(h[:, n_ref + k * n_mod : n_ref + (k + 1) * n_mod]) for k in range(m)]
-        return torch.stack(outs, 1)
+        pred = torch.stack(outs, 1)
+        if base is not None:
+            pred = pred + base[:, :, :, None]
+        return pred

@@ -63,9 +63,24 @@ class Draw2ActPipeline:
         """The denoiser's conditioning inputs for a batch of cases (normalised reference latent etc.)."""
         model = self.model
         refs = torch.cat([image_tensor(c.reference) for c in conditions])
+        firsts = [torch.cat([image_tensor(c.first_rgb) for c in conditions])]
+        if model.modalities > 1:
+            firsts.append(
+                torch.stack([torch.from_numpy(c.first_depth) for c in conditions])[:, None].expand(
+                    -1, 3, -1, -1
+                )
+            )
         with torch.no_grad():
             z = self.autoencoder.encode(refs)
+            zf = [self.autoencoder.encode(x) for x in firsts]
         mean, std = model.latent_mean[0][None, :, None, None], model.latent_std[0][None, :, None, None]
+        base = torch.stack(
+            [
+                (f - model.latent_mean[k][None, :, None, None]) / model.latent_std[k][None, :, None, None]
+                for k, f in enumerate(zf)
+            ],
+            1,
+        )
         prompts = [self.text.encode(c.prompt) for c in conditions]
         objects = None
         if self.config.spec.object_features:
@@ -75,6 +90,7 @@ class Draw2ActPipeline:
             "text": torch.from_numpy(np.stack([p.features for p in prompts])),
             "text_valid": torch.from_numpy(np.stack([p.valid for p in prompts])),
             "objects": objects,
+            "base": base,
         }
 
     @torch.no_grad()
@@ -92,7 +108,9 @@ class Draw2ActPipeline:
         scheduler = sampler(cfg)
         scheduler.set_timesteps(cfg.sample_steps)
         for t in scheduler.timesteps:
-            pred = self.model(x, t.expand(b), ref, cond["text"], cond["text_valid"], cond["objects"])
+            pred = self.model(
+                x, t.expand(b), ref, cond["text"], cond["text_valid"], cond["objects"], cond["base"]
+            )
             x = scheduler.step(pred, t, x).prev_sample
         return x
 

@@ -182,7 +182,7 @@ def train_generator(
         c = _batch(lat.cond, idx)
         for group in opt.param_groups:
             group["lr"] = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
-        pred = model(xt, t, c["reference"], c["text"], c["text_valid"], c["objects"])
+        pred = model(xt, t, c["reference"], c["text"], c["text_valid"], c["objects"], c["base"])
         per_sample = (pred - x0).pow(2).flatten(1).mean(1)
         loss = (weight[t] * per_sample).mean()
         opt.zero_grad()
