@@ -209,7 +209,7 @@ def test_validation_writes_pictures_and_figures(trained, small_dataset, tmp_path
     assert all(np.isfinite(v) and v >= 0 for v in figures.values())
 
 
-def test_ours_is_a_method_with_checks(trained, case, tmp_path):
+def test_ours_is_a_method_with_checks(trained, case, tmp_path, monkeypatch):
     """``ours`` loads a checkpoint by path, names its variant, and refuses a mismatched one."""
     out, _ = trained
     method = make_method("ours", checkpoint=str(out), steps="1")
@@ -219,6 +219,11 @@ def test_ours_is_a_method_with_checks(trained, case, tmp_path):
         make_method("ours", variant="point", checkpoint=str(out))
     with pytest.raises(GeneratorCheckpointError):
         make_method("ours", checkpoint=str(tmp_path / "missing.pt"))
+    import d2a_bench.generator.checkpoint as checkpoint
+
+    monkeypatch.setattr(checkpoint, "SHIPPED_DIR", tmp_path / "none")
+    with pytest.raises(GeneratorCheckpointError, match="no shipped checkpoint for the 'point' variant"):
+        make_method("ours", variant="point")
     (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(GeneratorCheckpointError, match="not a readable"):
         make_method("ours", checkpoint=str(tmp_path / "junk.pt"))

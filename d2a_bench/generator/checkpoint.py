@@ -60,7 +60,16 @@ def read_checkpoint(path: Path) -> dict[str, Any]:
 
 def load_generator(name_or_path: str | Path, threads: int | None = None) -> Draw2ActPipeline:
     """A trained generator, by shipped variant name (``full``, ...) or checkpoint path."""
-    ckpt = read_checkpoint(resolve_generator(name_or_path))
+    from d2a_bench.generator.configuration_generator import VARIANTS
+
+    path = resolve_generator(name_or_path)
+    if str(name_or_path) in VARIANTS and not path.is_file():
+        raise GeneratorCheckpointError(
+            f"no shipped checkpoint for the '{name_or_path}' variant ({SHIPPED_DIR / f'{name_or_path}.pt'}); "
+            f"train one with d2a-bench train-generator --variant {name_or_path} and pass "
+            "--method-option checkpoint=PATH"
+        )
+    ckpt = read_checkpoint(path)
     if threads:
         torch.set_num_threads(threads)
     cfg = GeneratorConfig.from_dict(ckpt["generator_config"])

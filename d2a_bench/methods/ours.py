@@ -31,7 +31,7 @@ class Ours(VideoGenerator):
 
         spec = get_variant(variant)
         self.checkpoint = resolve_generator(checkpoint or variant)
-        self.pipeline = load_generator(self.checkpoint, threads=int(threads))
+        self.pipeline = load_generator(checkpoint or variant, threads=int(threads))
         if self.pipeline.config.variant != variant:
             raise InvalidArgumentError(
                 f"{self.checkpoint} is a {self.pipeline.config.variant!r} generator, not {variant!r}"
