@@ -59,7 +59,7 @@ def load_autoencoder(path: Path) -> tuple[FrameAutoencoder, dict[str, Any]]:
         cfg, state = ckpt["autoencoder"]["config"], ckpt["autoencoder"]["model"]
     else:
         raise InvalidArgumentError(f"{path} holds no generator autoencoder")
-    ae = FrameAutoencoder(AutoencoderConfig(**{**cfg, "widths": tuple(cfg["widths"])}))
+    ae = FrameAutoencoder(AutoencoderConfig.from_dict(cfg))
     ae.load_state_dict(state)
     return ae.eval(), ckpt.get("state", {})
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from d2a_bench.errors import InvalidArgumentError
@@ -107,11 +107,7 @@ class GeneratorConfig:
 
     @staticmethod
     def from_dict(data: dict[str, Any]) -> GeneratorConfig:
-        ae = AutoencoderConfig(**{**data["autoencoder"], "widths": tuple(data["autoencoder"]["widths"])})
-        return GeneratorConfig(**{**data, "autoencoder": ae})
-
-    def with_variant(self, variant: str) -> GeneratorConfig:
-        return replace(self, variant=variant)
+        return GeneratorConfig(**{**data, "autoencoder": AutoencoderConfig.from_dict(data["autoencoder"])})
 
 
 def preset(name: str, variant: str = "full") -> GeneratorConfig:

@@ -23,6 +23,11 @@ class AutoencoderConfig:
     def latent_size(self) -> int:
         return self.image_size // 2 ** len(self.widths)
 
+    @staticmethod
+    def from_dict(data: dict[str, Any]) -> AutoencoderConfig:
+        """From ``asdict`` output, also after a round trip through JSON (widths as a list)."""
+        return AutoencoderConfig(**{**data, "widths": tuple(data["widths"])})
+
 
 @dataclass(frozen=True)
 class PolicyConfig:
@@ -70,8 +75,7 @@ class PolicyConfig:
 
     @staticmethod
     def from_dict(data: dict[str, Any]) -> PolicyConfig:
-        ae = AutoencoderConfig(**{**data["autoencoder"], "widths": tuple(data["autoencoder"]["widths"])})
-        return PolicyConfig(**{**data, "autoencoder": ae})
+        return PolicyConfig(**{**data, "autoencoder": AutoencoderConfig.from_dict(data["autoencoder"])})
 
 
 @dataclass(frozen=True)
