@@ -9,7 +9,6 @@ into the table, which the trajectory metric then cannot find.
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 from typing import Any
@@ -23,16 +22,9 @@ from d2a_bench.generator.configuration_generator import GeneratorTrainConfig
 from d2a_bench.generator.data import VideoSet, dilate
 from d2a_bench.policy.configuration_policy import AutoencoderConfig
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
-from d2a_bench.policy.training import save_checkpoint
+from d2a_bench.policy.training import cosine_lr, save_checkpoint
 
 AUTOENCODER_SCHEMA = "d2a-bench/autoencoder/1"
-
-
-def cosine_lr(step: int, total: int, base: float, warmup: int) -> float:
-    """Linear warm-up, then cosine decay to 0 at ``total``."""
-    if step < warmup:
-        return base * (step + 1) / warmup
-    return base * 0.5 * (1 + math.cos(math.pi * min(1.0, (step - warmup) / max(1, total - warmup))))
 
 
 def frame_batch(data: VideoSet, batch: int, rng: np.random.Generator) -> tuple[torch.Tensor, torch.Tensor]:

@@ -59,6 +59,15 @@ class Draw2ActPipeline:
     def text_encoder(config: GeneratorConfig) -> TextEncoder:
         return get_text_encoder(config.text_encoder, config.text_dim)
 
+    def _stats(self, modality: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """Per-channel latent mean and std of a modality (0 RGB, 1 depth), shaped (1, C, 1, 1)."""
+        m = self.model
+        return m.latent_mean[modality][None, :, None, None], m.latent_std[modality][None, :, None, None]
+
+    def _normalised(self, z: torch.Tensor, modality: int) -> torch.Tensor:
+        mean, std = self._stats(modality)
+        return (z - mean) / std
+
     def condition_tensors(self, conditions: list[Conditions]) -> dict[str, torch.Tensor | None]:
         """The denoiser's conditioning inputs for a batch of cases (normalised reference latent etc.)."""
         model = self.model
@@ -73,20 +82,13 @@ class Draw2ActPipeline:
         with torch.no_grad():
             z = self.autoencoder.encode(refs)
             zf = [self.autoencoder.encode(x) for x in firsts]
-        mean, std = model.latent_mean[0][None, :, None, None], model.latent_std[0][None, :, None, None]
-        base = torch.stack(
-            [
-                (f - model.latent_mean[k][None, :, None, None]) / model.latent_std[k][None, :, None, None]
-                for k, f in enumerate(zf)
-            ],
-            1,
-        )
+        base = torch.stack([self._normalised(f, k) for k, f in enumerate(zf)], 1)
         prompts = [self.text.encode(c.prompt) for c in conditions]
         objects = None
         if self.config.spec.object_features:
             objects = torch.from_numpy(np.stack([c.object_features for c in conditions]))  # type: ignore[misc]
         return {
-            "reference": (z - mean) / std,
+            "reference": self._normalised(z, 0),  # the reference image is an RGB frame
             "text": torch.from_numpy(np.stack([p.features for p in prompts])),
             "text_valid": torch.from_numpy(np.stack([p.valid for p in prompts])),
             "objects": objects,
@@ -117,11 +119,11 @@ class Draw2ActPipeline:
     @torch.no_grad()
     def decode(self, latents: torch.Tensor, case: Case) -> Video:
         """Normalised latents (M, C, T, h, w) of one case -> its video, frame 0 from the case."""
-        model, cfg = self.model, self.config
+        cfg = self.config
         frames = []
         for k in range(latents.shape[0]):
-            z = latents[k].transpose(0, 1) * model.latent_std[k][None, :, None, None]
-            z = z + model.latent_mean[k][None, :, None, None]
+            mean, std = self._stats(k)
+            z = latents[k].transpose(0, 1) * std + mean
             frames.append(self.autoencoder.decode(z).clamp(0, 1))
         rgb = (frames[0].permute(0, 2, 3, 1).numpy() * 255 + 0.5).astype(np.uint8)
         rgb = np.concatenate([case.first_rgb[None], rgb])

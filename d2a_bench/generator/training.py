@@ -26,7 +26,7 @@ import torch
 from tqdm import tqdm
 
 from d2a_bench.errors import InvalidArgumentError
-from d2a_bench.generator.autoencoder_training import cosine_lr, load_autoencoder, train_autoencoder
+from d2a_bench.generator.autoencoder_training import load_autoencoder, train_autoencoder
 from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA
 from d2a_bench.generator.conditioning import case_conditions
 from d2a_bench.generator.configuration_generator import GeneratorConfig, GeneratorTrainConfig
@@ -35,7 +35,7 @@ from d2a_bench.generator.modeling_generator import Draw2ActDiT
 from d2a_bench.generator.pipeline import Draw2ActPipeline, noise_schedule
 from d2a_bench.generator.validation import validate
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
-from d2a_bench.policy.training import save_checkpoint
+from d2a_bench.policy.training import cosine_lr, save_checkpoint
 
 
 @dataclass(frozen=True, eq=False)

@@ -32,7 +32,8 @@ CHECKPOINT_SCHEMA = "d2a-bench/policy/2"
 """2: the head predicts (cos 2q7, sin 2q7) for the wrist (``modeling_policy``)."""
 
 
-def _lr(step: int, total: int, base: float, warmup: int) -> float:
+def cosine_lr(step: int, total: int, base: float, warmup: int) -> float:
+    """Linear warm-up, then cosine decay to 0 at ``total``."""
     if step < warmup:
         return base * (step + 1) / warmup
     return base * 0.5 * (1 + math.cos(math.pi * min(1.0, (step - warmup) / max(1, total - warmup))))
@@ -163,7 +164,7 @@ def train_policy(
             dep = torch.from_numpy(data.depth[e, i].astype(np.float32))[:, None].expand(-1, 3, -1, -1)
             x = torch.cat([rgb, dep])
             for group in ae_opt.param_groups:
-                group["lr"] = _lr(state["step"], train.ae_steps, train.ae_lr, train.warmup_steps)
+                group["lr"] = cosine_lr(state["step"], train.ae_steps, train.ae_lr, train.warmup_steps)
             loss = F.l1_loss(model.autoencoder(x), x)
             ae_opt.zero_grad()
             loss.backward()
@@ -187,7 +188,7 @@ def train_policy(
         if train.augment:
             rgb, dep, joints, grip = augment_clip(rgb, dep, joints, grip, rng)
         for group in opt.param_groups:
-            group["lr"] = _lr(state["step"], train.steps, train.lr, train.warmup_steps)
+            group["lr"] = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
         out_t = model(rgb, dep if cfg.uses_depth else None, t0)
         loss = F.l1_loss(out_t[..., :GRIPPER], model.targets(joints))
         loss = loss + train.gripper_weight * F.binary_cross_entropy_with_logits(
