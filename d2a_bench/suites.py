@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import yaml
 
 from d2a_bench.errors import ConfigError, InvalidArgumentError
+from d2a_bench.evaluation.report import MEAN_FIELDS
 from d2a_bench.paths import benchmarks_file
 from d2a_bench.registration import get_env_config
 from d2a_bench.yaml_section import Section
@@ -15,22 +18,69 @@ from d2a_bench.yaml_section import Section
 SCHEMA = "d2a-bench/benchmarks/1"
 
 
+CHECKABLE_FIGURES = ("success", *MEAN_FIELDS)
+"""What a bound may name: ``success`` (``results.json``'s ``success_rate``) or any of its per-case means."""
+
+
+@dataclass(frozen=True)
+class Bound:
+    """One limit on one figure of a run: ``min_<figure>`` or ``max_<figure>`` in ``benchmarks.yaml``."""
+
+    figure: str
+    side: str
+    """``min`` (the figure must be at least ``value``) or ``max`` (at most)."""
+    value: float
+
+    @property
+    def key(self) -> str:
+        return f"{self.side}_{self.figure}"
+
+    def broken_by(self, results: Mapping[str, Any]) -> str | None:
+        """Why ``results`` (a ``results.json`` document) breaks this bound, or None."""
+        measured = results.get("success_rate" if self.figure == "success" else self.figure)
+        if measured is None:
+            return f"{self.figure} was not measured, so {self.key} {self.value:g} cannot hold"
+        if self.side == "min" and measured < self.value:
+            return f"{self.figure} {measured:.3f} < {self.key} {self.value:.3f}"
+        if self.side == "max" and measured > self.value:
+            return f"{self.figure} {measured:.3f} > {self.key} {self.value:.3f}"
+        return None
+
+
 @dataclass(frozen=True)
 class Bounds:
-    """What ``d2a-bench check`` accepts of one method's success rate on a suite."""
+    """What ``d2a-bench check`` accepts of one method's run on a suite."""
 
-    min_success: float | None = None
-    max_success: float | None = None
+    limits: tuple[Bound, ...] = ()
     options: tuple[tuple[str, str], ...] = ()
     """``--method-option`` pairs the check runs the method with."""
 
-    def broken_by(self, success_rate: float) -> str | None:
-        """Why ``success_rate`` breaks these bounds, or None."""
-        if self.min_success is not None and success_rate < self.min_success:
-            return f"success {success_rate:.3f} < min_success {self.min_success:.3f}"
-        if self.max_success is not None and success_rate > self.max_success:
-            return f"success {success_rate:.3f} > max_success {self.max_success:.3f}"
-        return None
+    def broken_by(self, results: Mapping[str, Any]) -> str | None:
+        """Why ``results`` breaks these bounds (every broken one, joined), or None."""
+        broken = [why for bound in self.limits if (why := bound.broken_by(results))]
+        return "; ".join(broken) or None
+
+
+def _read_bounds(m: Section) -> Bounds:
+    """A method's entry: ``min_<figure>`` / ``max_<figure>`` keys and ``options``; any other key fails."""
+    limits = []
+    for key in m.names():
+        if key == "options":
+            continue
+        side, _, figure = key.partition("_")
+        if side not in ("min", "max") or figure not in CHECKABLE_FIGURES:
+            raise m.fail(
+                key,
+                "is not a bound: use min_<figure> or max_<figure> with a figure of results.json, one of "
+                + ", ".join(CHECKABLE_FIGURES),
+            )
+        value = m.number(key)
+        if figure == "success" and not 0.0 <= value <= 1.0:
+            raise m.fail(key, f"must be a success rate in [0, 1], got {value}")
+        limits.append(Bound(figure, side, value))
+    options = tuple((str(k), str(v)) for k, v in (m.raw("options", {}) or {}).items())
+    m.close()
+    return Bounds(tuple(limits), options)
 
 
 @dataclass(frozen=True)
@@ -67,17 +117,7 @@ def load_suites(path: str | Path | None = None) -> dict[str, Suite]:
         methods_sec = sec.section("methods") if "methods" in sec else None
         for method in methods_sec.names() if methods_sec else []:
             assert methods_sec is not None
-            m = methods_sec.section(method)
-            low, high = m.raw("min_success", None), m.raw("max_success", None)
-            bounds = Bounds(
-                None if low is None else m.number("min_success"),
-                None if high is None else m.number("max_success"),
-                tuple((str(k), str(v)) for k, v in (m.raw("options", {}) or {}).items()),
-            )
-            for key, value in (("min_success", bounds.min_success), ("max_success", bounds.max_success)):
-                if value is not None and not 0.0 <= value <= 1.0:
-                    raise m.fail(key, f"must be a success rate in [0, 1], got {value}")
-            m.close()
+            bounds = _read_bounds(methods_sec.section(method))
             methods[method] = bounds
         suite = Suite(name, sec.text("env"), sec.integer("seed"), sec.integer("episodes", minimum=1), methods)
         sec.close()

@@ -28,3 +28,39 @@ def test_malformed_file_names_the_key(tmp_path):
     bad.write_text("schema: d2a-bench/benchmarks/1\nsuites:\n  s: {env: D2A-PickPlace-v0, episodes: 2}\n")
     with pytest.raises(ConfigError, match=r"suites\.s\.seed"):
         load_suites(bad)
+
+
+def _suite_with(tmp_path, bounds: str):
+    path = tmp_path / "b.yaml"
+    path.write_text(
+        "schema: d2a-bench/benchmarks/1\nsuites:\n  s:\n    env: D2A-PickPlace-v0\n    seed: 3000000\n"
+        f"    episodes: 1\n    methods:\n      ours: {bounds}\n"
+    )
+    return load_suites(path)["s"].methods["ours"]
+
+
+def test_bounds_on_any_figure_of_the_results(tmp_path):
+    """min_/max_ bounds take success or any per-case mean of results.json, and say which one broke."""
+    bounds = _suite_with(tmp_path, "{min_success: 0.2, max_traj_l1_px: 10.0, min_depth_psnr_db: 16}")
+    assert [b.key for b in bounds.limits] == ["min_success", "max_traj_l1_px", "min_depth_psnr_db"]
+    good = {"success_rate": 0.3, "traj_l1_px": 9.0, "depth_psnr_db": 17.0}
+    assert bounds.broken_by(good) is None
+    why = bounds.broken_by({**good, "traj_l1_px": 12.5, "depth_psnr_db": 15.0})
+    assert why is not None and "traj_l1_px 12.500 > max_traj_l1_px 10.000" in why
+    assert "depth_psnr_db 15.000 < min_depth_psnr_db 16.000" in why
+    assert "not measured" in (bounds.broken_by({**good, "depth_psnr_db": None}) or "")
+
+
+@pytest.mark.parametrize(
+    ("bounds", "message"),
+    [
+        ("{min_sucess: 0.5}", "min_sucess.*not a bound"),
+        ("{max_lpips: 0.5}", "max_lpips.*not a bound"),
+        ("{min_success: 40}", "success rate in"),
+        ("{max_traj_l1_px: fast}", "finite number"),
+    ],
+)
+def test_bad_bounds_are_refused_by_key(tmp_path, bounds, message):
+    """A misspelt bound, an unknown figure or a success rate given in percent names the key."""
+    with pytest.raises(ConfigError, match=message):
+        _suite_with(tmp_path, bounds)

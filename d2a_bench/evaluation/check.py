@@ -1,4 +1,4 @@
-"""``d2a-bench check``: runs a suite's methods and compares their success rates with the bounds."""
+"""``d2a-bench check``: runs a suite's methods and compares their figures with the bounds."""
 
 from __future__ import annotations
 
@@ -17,6 +17,8 @@ class CheckResult:
     success_rate: float
     n_cases: int
     n_errors: int
+    figures: dict[str, float | None]
+    """The other figures the suite bounds for this method, as measured."""
     broken: str | None
     """Why a bound is broken, or None."""
 
@@ -52,7 +54,8 @@ def run_check(
                 doc["success_rate"],
                 doc["n_cases"],
                 doc["n_errors"],
-                bounds.broken_by(doc["success_rate"]),
+                {b.figure: doc.get(b.figure) for b in bounds.limits if b.figure != "success"},
+                bounds.broken_by(doc),
             )
         )
     return results

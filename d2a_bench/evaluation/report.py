@@ -20,7 +20,7 @@ RESULTS_FILE = "results.json"
 TABLE_FILE = "results.md"
 PLOT_FILE = "results.png"
 
-_MEAN_FIELDS = (
+MEAN_FIELDS = (
     "traj_l1_px",
     "traj_l1_norm",
     "replay_traj_l1_px",
@@ -71,10 +71,10 @@ def summarise(
         "success_rate": wins / n if n else 0.0,
         "success_ci95": [low, high],
         "failure_reasons": dict(sorted(reasons.items())),
-        **{key: _mean_of(cases, key) for key in _MEAN_FIELDS},
+        **{key: _mean_of(cases, key) for key in MEAN_FIELDS},
         "consistency_note": (
             None
-            if all(_mean_of(cases, k) is not None for k in _MEAN_FIELDS[-2:])
+            if all(_mean_of(cases, k) is not None for k in MEAN_FIELDS[-2:])
             else "subject/background consistency skipped where None: no local DINOv2/CLIP weights "
             "(set D2A_DINOV2_WEIGHTS / D2A_CLIP_WEIGHTS; see the README)"
         ),
