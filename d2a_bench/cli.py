@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -99,7 +100,10 @@ def _train_generator(args: argparse.Namespace) -> int:
         GeneratorTrainConfig(**overrides),
         val_dir=Path(args.val) if args.val else None,
         autoencoder_from=Path(args.autoencoder_from) if args.autoencoder_from else None,
+        device=args.device,
     )
+    if int(os.environ.get("RANK", "0")) != 0:
+        return 0  # under torchrun, rank 0 reports
     last = next((e for e in reversed(state["log"]) if "val_policy_joint_mae_rad" in e), None)
     figures = (
         f", val pixel L1 {last['val_pixel_l1']:.4f}, traj L1 {last['val_traj_l1_px']:.2f} px, "
@@ -180,9 +184,10 @@ def _check(args: argparse.Namespace) -> int:
     broken = [r for r in results if r.broken]
     for r in results:
         status = f"BROKEN ({r.broken})" if r.broken else "ok"
+        others = "".join(f", {k} {'n/a' if v is None else format(v, '.3f')}" for k, v in r.figures.items())
         print(
             f"{args.suite} {r.method}: success {100 * r.success_rate:.1f} % over {r.n_cases} cases "
-            f"({r.n_errors} errored): {status}"
+            f"({r.n_errors} errored){others}: {status}"
         )
     return 1 if broken else 0
 
@@ -264,6 +269,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ae-steps", type=int, help="autoencoder steps (default: GeneratorTrainConfig.ae_steps)")
     p.add_argument("--autoencoder-from", help="reuse this checkpoint's autoencoder (skips stage 1)")
     p.add_argument("--width", type=int, help="override the DiT width (e.g. to try the paper config on CPU)")
+    p.add_argument(
+        "--device",
+        choices=("auto", "cpu", "cuda"),
+        default="auto",
+        help="auto: this process's GPU when torch sees one, else the CPU. Several GPUs: launch with "
+        "torchrun --nproc-per-node N -m d2a_bench train-generator ... (data parallel)",
+    )
     p.set_defaults(run=_train_generator)
 
     p = sub.add_parser("evaluate", help="score a method: generate, regress joints, replay, measure")
@@ -287,7 +299,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="write report.md, report.png and report.json here")
     p.set_defaults(run=_report)
 
-    p = sub.add_parser("check", help="run a suite's methods; exit 1 when a success-rate bound is broken")
+    p = sub.add_parser("check", help="run a suite's methods; exit 1 when a bound on their figures is broken")
     p.add_argument("--suite", required=True)
     p.add_argument("--benchmarks", help="benchmarks file (default: the shipped benchmarks.yaml)")
     p.add_argument("--out", help="where the runs go (default d2a_check/SUITE); a re-run reuses them")

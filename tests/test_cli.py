@@ -66,3 +66,19 @@ def test_envs_lists_the_registered_ids(capsys):
     assert main(["envs"]) == 0
     out = capsys.readouterr().out
     assert "D2A-PickPlace-v0: 128x128" in out and "D2A-PickPlace-320-v0: 320x320" in out
+
+
+def test_training_commands_run_a_step_into_a_new_folder(small_dataset, tmp_path, capsys):
+    """train-policy and train-generator (the shipped configs) take one step each and write their
+    checkpoints into folders that did not exist; the generator then resumes onto a second step."""
+    policy = tmp_path / "new" / "policy.pt"
+    argv = ["--data", str(small_dataset), "--steps", "1", "--ae-steps", "1"]
+    assert main(["train-policy", *argv, "--out", str(policy), "--variant", "rgb"]) == 0
+    assert policy.is_file() and "1 steps" in capsys.readouterr().out
+    generator = tmp_path / "deeper" / "dir" / "gen.pt"
+    assert main(["train-generator", *argv, "--out", str(generator), "--device", "cpu"]) == 0
+    assert generator.is_file() and generator.with_name("gen.autoencoder.pt").is_file()
+    ae_from = ["--autoencoder-from", str(generator)]
+    again = [*argv[:3], "2", *argv[4:], "--out", str(generator), *ae_from]
+    assert main(["train-generator", *again]) == 0
+    assert "full generator, 2 steps" in capsys.readouterr().out

@@ -31,6 +31,9 @@ from d2a_bench.policy.configuration_policy import AutoencoderConfig
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
 
 SMALL_AE = AutoencoderConfig(latent_channels=4, widths=(8, 8, 8))
+DDP_TRAIN = GeneratorTrainConfig(
+    ae_steps=2, ae_batch=4, steps=3, batch=4, warmup_steps=0, checkpoint_every=1, threads=1
+)
 
 
 def small_config(variant: str = "full") -> GeneratorConfig:
@@ -227,3 +230,54 @@ def test_ours_is_a_method_with_checks(trained, case, tmp_path, monkeypatch):
     (tmp_path / "junk.pt").write_bytes(b"not a checkpoint")
     with pytest.raises(GeneratorCheckpointError, match="not a readable"):
         make_method("ours", checkpoint=str(tmp_path / "junk.pt"))
+
+
+def test_torchrun_data_parallel_steps_are_the_single_process_steps(small_dataset, tmp_path):
+    """Two gloo processes, each on half of every batch, end where one process on whole batches ends.
+
+    Without DDP's gradient averaging each process would train on its half alone, and the weights
+    would differ by ~1e-3 after three steps; the tolerance is far below that.
+    """
+    import subprocess
+    import sys
+
+    single = tmp_path / "single.pt"
+    train_generator(small_dataset, single, small_config(), DDP_TRAIN, progress=False, device="cpu")
+    parallel = tmp_path / "ddp.pt"
+    script = Path(__file__).with_name("ddp_train.py")
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "torch.distributed.run",
+            "--standalone",
+            "--nproc-per-node",
+            "2",
+            str(script),
+            str(small_dataset),
+            str(parallel),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    a = torch.load(single, weights_only=False)
+    b = torch.load(parallel, weights_only=False)
+    assert a["state"]["step"] == b["state"]["step"] == 3
+    for name, weight in a["model"].items():
+        assert torch.allclose(weight, b["model"][name], atol=1e-6), name
+    # The zero-initialised head moves by about lr per step; unaveraged halves would move it differently.
+    assert float(a["model"]["out.weight"].abs().max()) > 1e-4
+
+
+def test_autoencoder_from_reads_generator_checkpoints_and_checks_the_shape(trained, tmp_path):
+    """--autoencoder-from takes a generator checkpoint (training or release); another shape is refused."""
+    from d2a_bench.generator.autoencoder_training import load_autoencoder
+
+    out, _ = trained
+    for path in (out, export_release(out, tmp_path / "release.pt")):
+        ae, _ = load_autoencoder(path, SMALL_AE)
+        assert ae.config == SMALL_AE
+    with pytest.raises(InvalidArgumentError, match="another shape"):
+        load_autoencoder(out, AutoencoderConfig(latent_channels=8, widths=(8, 8, 8)))

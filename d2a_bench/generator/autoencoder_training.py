@@ -41,19 +41,38 @@ def frame_batch(data: VideoSet, batch: int, rng: np.random.Generator) -> tuple[t
     return torch.cat([rgb, dep]), torch.cat([mask, mask])
 
 
-def load_autoencoder(path: Path) -> tuple[FrameAutoencoder, dict[str, Any]]:
-    """A trained autoencoder from an autoencoder or generator checkpoint."""
-    ckpt = torch.load(path, map_location="cpu", weights_only=False)
-    if ckpt.get("schema") == AUTOENCODER_SCHEMA:
-        cfg = ckpt["autoencoder_config"]
-        state = ckpt["model"]
-    elif "autoencoder" in ckpt:
-        cfg, state = ckpt["autoencoder"]["config"], ckpt["autoencoder"]["model"]
+def load_autoencoder(
+    path: Path, expected: AutoencoderConfig | None = None
+) -> tuple[FrameAutoencoder, dict[str, Any]]:
+    """A trained autoencoder from an autoencoder checkpoint or a generator checkpoint (training or release).
+
+    Args:
+        expected: When given, a checkpoint whose autoencoder has another shape is refused.
+    """
+    from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA
+
+    if not path.is_file():
+        raise InvalidArgumentError(f"no autoencoder checkpoint at {path}")
+    try:
+        ckpt = torch.load(path, map_location="cpu", weights_only=False)
+    except Exception as exc:  # torch raises several unrelated types for a corrupt file
+        raise InvalidArgumentError(f"{path} is not a readable checkpoint ({exc})") from exc
+    schema = ckpt.get("schema") if isinstance(ckpt, dict) else None
+    if schema == AUTOENCODER_SCHEMA:
+        cfg, weights, state = ckpt["autoencoder_config"], ckpt["model"], ckpt["state"]
+    elif schema == GENERATOR_SCHEMA:
+        cfg, weights = ckpt["generator_config"]["autoencoder"], ckpt["autoencoder"]
+        state = ckpt["state"].get("autoencoder", {})
     else:
-        raise InvalidArgumentError(f"{path} holds no generator autoencoder")
-    ae = FrameAutoencoder(AutoencoderConfig.from_dict(cfg))
-    ae.load_state_dict(state)
-    return ae.eval(), ckpt.get("state", {})
+        raise InvalidArgumentError(f"{path} is neither a generator nor a generator-autoencoder checkpoint")
+    config = AutoencoderConfig.from_dict(cfg)
+    if expected is not None and config != expected:
+        raise InvalidArgumentError(
+            f"{path} holds an autoencoder of another shape ({config}); this generator needs {expected}"
+        )
+    ae = FrameAutoencoder(config)
+    ae.load_state_dict({k: v.float() if v.is_floating_point() else v for k, v in weights.items()})
+    return ae.eval(), dict(state)
 
 
 def train_autoencoder(

@@ -55,14 +55,19 @@ class Draw2ActPipeline:
         self.text = text
         self.objects = object_encoder(config) if config.spec.object_features else None
 
+    @property
+    def device(self) -> torch.device:
+        """Where the networks are; conditions and outputs stay on the CPU."""
+        return next(self.model.parameters()).device
+
     @staticmethod
     def text_encoder(config: GeneratorConfig) -> TextEncoder:
         return get_text_encoder(config.text_encoder, config.text_dim)
 
     def _stats(self, modality: int) -> tuple[torch.Tensor, torch.Tensor]:
         """Per-channel latent mean and std of a modality (0 RGB, 1 depth), shaped (1, C, 1, 1)."""
-        m = self.model
-        return m.latent_mean[modality][None, :, None, None], m.latent_std[modality][None, :, None, None]
+        mean, std = self.model.latent_mean[modality].cpu(), self.model.latent_std[modality].cpu()
+        return mean[None, :, None, None], std[None, :, None, None]
 
     def _normalised(self, z: torch.Tensor, modality: int) -> torch.Tensor:
         mean, std = self._stats(modality)
@@ -80,8 +85,8 @@ class Draw2ActPipeline:
                 )
             )
         with torch.no_grad():
-            z = self.autoencoder.encode(refs)
-            zf = [self.autoencoder.encode(x) for x in firsts]
+            z = self.autoencoder.encode(refs.to(self.device)).cpu()
+            zf = [self.autoencoder.encode(x.to(self.device)).cpu() for x in firsts]
         base = torch.stack([self._normalised(f, k) for k, f in enumerate(zf)], 1)
         prompts = [self.text.encode(c.prompt) for c in conditions]
         objects = None
@@ -106,15 +111,16 @@ class Draw2ActPipeline:
         b = ref.shape[0]
         size = cfg.autoencoder.latent_size
         shape = (b, self.model.modalities, cfg.autoencoder.latent_channels, cfg.frames - 1, size, size)
-        x = torch.randn(shape, generator=generator)
+        x = torch.randn(shape, generator=generator).to(self.device)  # CPU noise: the same on every device
+        c = {k: None if v is None else v.to(self.device) for k, v in cond.items()}
         scheduler = sampler(cfg)
-        scheduler.set_timesteps(cfg.sample_steps)
+        scheduler.set_timesteps(cfg.sample_steps, device=self.device)
         for t in scheduler.timesteps:
             pred = self.model(
-                x, t.expand(b), ref, cond["text"], cond["text_valid"], cond["objects"], cond["base"]
+                x, t.expand(b), c["reference"], c["text"], c["text_valid"], c["objects"], c["base"]
             )
             x = scheduler.step(pred, t, x).prev_sample
-        return x
+        return x.cpu()
 
     @torch.no_grad()
     def decode(self, latents: torch.Tensor, case: Case) -> Video:
@@ -124,7 +130,7 @@ class Draw2ActPipeline:
         for k in range(latents.shape[0]):
             mean, std = self._stats(k)
             z = latents[k].transpose(0, 1) * std + mean
-            frames.append(self.autoencoder.decode(z).clamp(0, 1))
+            frames.append(self.autoencoder.decode(z.to(self.device)).clamp(0, 1).cpu())
         rgb = (frames[0].permute(0, 2, 3, 1).numpy() * 255 + 0.5).astype(np.uint8)
         rgb = np.concatenate([case.first_rgb[None], rgb])
         depth = None

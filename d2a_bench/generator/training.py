@@ -11,6 +11,10 @@ weight, truncated as in Min-SNR weighting, Hang et al. 2023).
 
 The latents of every training video are computed once per run with the
 trained autoencoder and normalised per modality and channel.
+
+Under ``torchrun`` the denoiser trains data-parallel (``d2a_bench.distributed``):
+rank 0 trains the autoencoder stage while the others wait, then every process
+takes its equal slice of each global batch and DDP averages the gradients.
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from d2a_bench import distributed
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.generator.autoencoder_training import load_autoencoder, train_autoencoder
 from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA
@@ -52,12 +57,13 @@ class LatentSet:
 def encode_videos(data: VideoSet, ae: FrameAutoencoder, modalities: int, progress: bool) -> torch.Tensor:
     """Raw (unnormalised) latents (E, M, C, T, h, w) of frames 1 .. N-1."""
     out = []
+    device = next(ae.parameters()).device
     for e in tqdm(range(len(data)), desc="encode videos", disable=not progress):
         rgb = torch.from_numpy(data.rgb[e, 1:]).permute(0, 3, 1, 2).float() / 255.0
-        zs = [ae.encode(rgb)]
+        zs = [ae.encode(rgb.to(device)).cpu()]
         if modalities > 1:
             dep = torch.from_numpy(data.depth[e, 1:].astype(np.float32))[:, None].expand(-1, 3, -1, -1)
-            zs.append(ae.encode(dep))
+            zs.append(ae.encode(dep.to(device)).cpu())
         out.append(torch.stack([z.transpose(0, 1) for z in zs]))
     return torch.stack(out)
 
@@ -73,15 +79,17 @@ def latent_set(data: VideoSet, pipe: Draw2ActPipeline, progress: bool, set_stats
         if model.modalities == 1:
             model.latent_mean[1], model.latent_std[1] = model.latent_mean[0], model.latent_std[0]
     m = model.modalities
-    mean = model.latent_mean[:m][None, :, :, None, None, None]
-    std = model.latent_std[:m][None, :, :, None, None, None]
+    mean = model.latent_mean[:m].cpu()[None, :, :, None, None, None]
+    std = model.latent_std[:m].cpu()[None, :, :, None, None, None]
     conditions = [case_conditions(c, pipe.config, pipe.objects) for c in data.cases]
     cond = pipe.condition_tensors(conditions)
     return LatentSet((raw - mean) / std, cond)
 
 
-def _batch(cond: dict[str, torch.Tensor | None], idx: torch.Tensor) -> dict[str, torch.Tensor | None]:
-    return {k: None if v is None else v[idx] for k, v in cond.items()}
+def _batch(
+    cond: dict[str, torch.Tensor | None], idx: torch.Tensor, device: torch.device
+) -> dict[str, torch.Tensor | None]:
+    return {k: None if v is None else v[idx].to(device) for k, v in cond.items()}
 
 
 def train_generator(
@@ -92,8 +100,9 @@ def train_generator(
     val_dir: Path | None = None,
     autoencoder_from: Path | None = None,
     progress: bool = True,
+    device: str = "auto",
 ) -> dict[str, Any]:
-    """Trains (or resumes) the generator checkpoint ``out``.
+    """Trains (or resumes) the generator checkpoint ``out``; data-parallel under ``torchrun``.
 
     Args:
         data_dir: A dataset from ``d2a-bench generate``.
@@ -103,16 +112,37 @@ def train_generator(
         train: Training settings.
         val_dir: Held-out episodes for validation samples (never trained on).
         autoencoder_from: An autoencoder or generator checkpoint whose autoencoder to reuse (skips stage 1).
+        device: ``auto`` (this process's GPU if torch sees one, else the CPU), ``cpu`` or ``cuda``.
 
     Returns:
         The run's state: steps, wall time and its log of losses and validation figures.
     """
+    workers = distributed.start(device)
+    try:
+        return _train(data_dir, out, config, train, val_dir, autoencoder_from, progress, workers)
+    finally:
+        distributed.stop(workers)
+
+
+def _train(
+    data_dir: Path,
+    out: Path,
+    config: GeneratorConfig | None,
+    train: GeneratorTrainConfig | None,
+    val_dir: Path | None,
+    autoencoder_from: Path | None,
+    progress: bool,
+    workers: distributed.Workers,
+) -> dict[str, Any]:
     from diffusers import DDPMScheduler
+    from torch.nn.parallel import DistributedDataParallel
 
     cfg = config or GeneratorConfig()
     train = train or GeneratorTrainConfig()
     torch.set_num_threads(train.threads)
     torch.manual_seed(train.seed)
+    workers.share(train.batch)  # an uneven split fails before any work
+    progress = progress and workers.is_main
     resumed = read_resumable(out, cfg)  # before the data: a wrong --out fails fast
     data = load_videos(Path(data_dir), cfg)
     val = load_videos(Path(val_dir), cfg, limit=train.val_cases) if val_dir else None
@@ -124,17 +154,20 @@ def train_generator(
         ae.load_state_dict(resumed["autoencoder"])
         ae_state = resumed["state"].get("autoencoder", {})
     elif autoencoder_from is not None:
-        ae, ae_state = load_autoencoder(Path(autoencoder_from))
+        ae, ae_state = load_autoencoder(Path(autoencoder_from), cfg.autoencoder)
         ae_state = {**ae_state, "from": str(autoencoder_from)}
     else:
-        ae, ae_state = train_autoencoder(
-            data, cfg.autoencoder, train, out.with_name(out.stem + ".autoencoder.pt"), progress
-        )
-    ae.requires_grad_(False)
+        ae_path = out.with_name(out.stem + ".autoencoder.pt")
+        if workers.is_main:
+            ae, ae_state = train_autoencoder(data, cfg.autoencoder, train, ae_path, progress)
+        workers.barrier()  # the other processes wait for rank 0's autoencoder
+        if not workers.is_main:
+            ae, ae_state = load_autoencoder(ae_path, cfg.autoencoder)
+    ae.requires_grad_(False).to(workers.device)
     ae_state = {k: v for k, v in ae_state.items() if k != "log"} | {"log": ae_state.get("log", [])[-1:]}
 
     text = Draw2ActPipeline.text_encoder(cfg)
-    model = Draw2ActDiT(cfg, text.dim)
+    model = Draw2ActDiT(cfg, text.dim).to(workers.device)
     pipe = Draw2ActPipeline(cfg, ae, model, text)
     opt = torch.optim.AdamW(model.parameters(), lr=train.lr, weight_decay=train.weight_decay)
     state: dict[str, Any] = {"step": 0, "log": [], "wall_s": 0.0, "complete": False, "autoencoder": ae_state}
@@ -144,12 +177,18 @@ def train_generator(
         state = resumed["state"]
     lat = latent_set(data, pipe, progress, set_stats=resumed is None)
     model.train()
+    net: torch.nn.Module = model
+    if workers.world_size > 1:
+        ids = [workers.device.index] if workers.device.type == "cuda" else None
+        net = DistributedDataParallel(model, device_ids=ids)  # also makes every rank start alike
     schedule: Any = DDPMScheduler(**noise_schedule(cfg))  # diffusers' config metaclass hides its attributes
     alphas = schedule.alphas_cumprod
     snr = alphas / (1 - alphas)
-    weight = torch.clamp(snr + 1, max=train.min_snr_gamma)
+    weight = torch.clamp(snr + 1, max=train.min_snr_gamma).to(workers.device)
 
     def checkpoint() -> None:
+        if not workers.is_main:
+            return
         save_checkpoint(
             out,
             {
@@ -173,28 +212,32 @@ def train_generator(
         total=train.steps, initial=state["step"], desc=f"generator {cfg.variant}", disable=not progress
     )
     running = None
+    mine = workers.share(train.batch)
     while state["step"] < train.steps:
+        # Every process draws the whole global batch, so the generator stays in step, and keeps its slice.
         idx = torch.randint(0, lat.videos.shape[0], (train.batch,), generator=gen)
-        x0 = lat.videos[idx]
-        noise = torch.randn(x0.shape, generator=gen)
+        noise = torch.randn((train.batch, *lat.videos.shape[1:]), generator=gen)
         t = torch.randint(0, cfg.train_timesteps, (train.batch,), generator=gen)
+        idx, noise, t = idx[mine], noise[mine].to(workers.device), t[mine].to(workers.device)
+        x0 = lat.videos[idx].to(workers.device)
         xt = schedule.add_noise(x0, noise, t)
-        c = _batch(lat.cond, idx)
+        c = _batch(lat.cond, idx, workers.device)
         for group in opt.param_groups:
             group["lr"] = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
-        pred = model(xt, t, c["reference"], c["text"], c["text_valid"], c["objects"], c["base"])
+        pred = net(xt, t, c["reference"], c["text"], c["text_valid"], c["objects"], c["base"])
         per_sample = (pred - x0).pow(2).flatten(1).mean(1)
         loss = (weight[t] * per_sample).mean()
         opt.zero_grad()
-        loss.backward()
+        loss.backward()  # under DDP the gradients arrive averaged over the processes
         torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
         opt.step()
         state["step"] += 1
-        running = loss.item() if running is None else 0.98 * running + 0.02 * loss.item()
+        value = _global_mean(loss.detach(), workers)
+        running = value if running is None else 0.98 * running + 0.02 * value
         bar.update()
         bar.set_postfix(loss=f"{running:.4f}")
         last = state["step"] >= train.steps
-        if val is not None and (state["step"] % train.val_every == 0 or last):
+        if val is not None and workers.is_main and (state["step"] % train.val_every == 0 or last):
             model.eval()
             figures = validate(pipe, val, out.with_name(out.stem + ".samples"), state["step"])
             model.train()
@@ -210,8 +253,19 @@ def train_generator(
     state["wall_s"] = time.monotonic() - started
     state["complete"] = True
     checkpoint()
-    out.with_suffix(".log.json").write_text(json.dumps(state["log"], indent=1))
+    if workers.is_main:
+        out.with_suffix(".log.json").write_text(json.dumps(state["log"], indent=1))
+    workers.barrier()  # nobody leaves the group while rank 0 still validates or writes
     return state
+
+
+def _global_mean(value: torch.Tensor, workers: distributed.Workers) -> float:
+    """The loss averaged over the processes (what one process on the whole batch would log)."""
+    if workers.world_size > 1:
+        value = value.clone()
+        torch.distributed.all_reduce(value)
+        value /= workers.world_size
+    return float(value.item())
 
 
 def read_resumable(out: Path, cfg: GeneratorConfig) -> dict[str, Any] | None:

@@ -62,6 +62,8 @@ def evaluate(model: MultimodalPolicy, data: EpisodeArrays, episodes: int | None 
 
 
 def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:
+    """Writes atomically (a temporary file renamed into place), creating the folder."""
+    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")
     torch.save(payload, tmp)
     tmp.replace(path)
