@@ -5,11 +5,13 @@
 # training datasets (`d2a-bench generate --seed S` with small S). Commands that
 # take `--suite NAME` (export-cases, evaluate, check) read this file.
 #
-# `methods` lists what `d2a-bench check --suite NAME` runs, each with bounds on
-# its success rate (`min_success`, `max_success`, in [0, 1]) and optional
-# `options` (the `--method-option` pairs). `check` exits non-zero naming the
-# method and its figures when a bound is broken. Bounds are set from measured
-# runs, with room for run-to-run noise (see the README's figures).
+# `methods` lists what `d2a-bench check --suite NAME` runs, each with bounds
+# `min_<figure>` / `max_<figure>` on figures of its results.json: `success` (the
+# success rate, in [0, 1]) or any per-case mean (`traj_l1_px`, `depth_psnr_db`,
+# `depth_ssim`, `replay_traj_l1_px`, ...; an unknown name is refused), and
+# optional `options` (the `--method-option` pairs). `check` exits non-zero
+# naming the method and its figures when a bound is broken. Bounds are set from
+# measured runs, with room for run-to-run noise (see the README's figures).
 schema: d2a-bench/benchmarks/1
 suites:
   smoke:
@@ -20,6 +22,12 @@ suites:
       # Measured: oracle 8/10, first-frame 0/10 (shipped rgbd/rgb policies).
       oracle: {min_success: 0.7}        # upper bound: ground-truth video
       first-frame: {max_success: 0.1}   # lower bound: nothing moves
+      # The shipped generator (full.pt). Measured: 0/10, trajectory L1 16.03 px, depth PSNR
+      # 17.1 dB. Its success is 0, so a success floor could not fail: the depth floor
+      # catches a generator that falls back to copying the first frame (15.4 dB on the
+      # standard suite), the trajectory ceiling one that loses the objects. Policy
+      # regressions are caught by the oracle's floor.
+      ours: {min_depth_psnr_db: 16.5, max_traj_l1_px: 18.0}
   standard:
     env: D2A-PickPlace-v0
     seed: 2000000

@@ -1,0 +1,159 @@
+"""The conditioning ablation (the paper's Tables 2-3): every variant trained alike, then scored.
+
+Each variant is trained through the command line with the same data, the same
+autoencoder (``--autoencoder-from``, so only the denoiser differs), the same
+number of denoiser steps and the same seed, then evaluated on a suite with
+``--method ours --variant V``. Both stages resume: re-running the same command
+continues an interrupted training and skips finished evaluations. The script
+ends with ``d2a-bench report``'s table of every evaluated variant and says, pair
+by pair, whether the paper's ordering (full >= 3-D >= 2-D >= point >= first
+frame) holds here for success and for trajectory error. It reports what it
+measures; nothing is tuned toward the ordering.
+
+    python benchmarks/bench_ablation.py --data data/train --val data/val \\
+        --autoencoder-from d2a_bench/generator/checkpoints/full.pt --steps 1000 --work runs/ablation \\
+        [--variants first-frame,point] [--suite standard] [--workers 2] [--keep benchmarks/results/ablation]
+
+``--keep DIR`` copies each finished evaluation's ``results.json`` to ``DIR/<variant>.json``
+and counts the variants already there, so the table can be completed over several sittings
+(or machines) without keeping the training checkpoints.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+ORDER = ("full", "trajectory-3d", "trajectory-2d", "point", "first-frame")
+"""The paper's ordering, strongest conditioning first (first-frame-depth sits outside it)."""
+
+
+def run(argv: list[str]) -> None:
+    print("$ d2a-bench " + " ".join(argv), flush=True)
+    subprocess.run([sys.executable, "-m", "d2a_bench", *argv], check=True)
+
+
+def _val_joint_mae(checkpoint: Path) -> float | None:
+    import torch
+
+    if not checkpoint.is_file():
+        return None
+    state = torch.load(checkpoint, map_location="cpu", weights_only=False)["state"]
+    vals = [e["val_policy_joint_mae_rad"] for e in state["log"] if "val_policy_joint_mae_rad" in e]
+    return vals[-1] if vals else None
+
+
+def ordering_lines(results: dict[str, dict[str, Any]]) -> list[str]:
+    """For each adjacent pair of ORDER present in ``results``: does the stronger one do at least as well?"""
+    present = [v for v in ORDER if v in results]
+    lines = []
+    for strong, weak in itertools.pairwise(present):
+        a, b = results[strong], results[weak]
+        succ = "holds" if a["success_rate"] >= b["success_rate"] else "does not hold"
+        ta, tb = a.get("traj_l1_px"), b.get("traj_l1_px")
+        traj = "n/a" if ta is None or tb is None else ("holds" if ta <= tb else "does not hold")
+        overlap = (
+            a["success_ci95"][0] <= b["success_ci95"][1] and b["success_ci95"][0] <= a["success_ci95"][1]
+        )
+        lines.append(
+            f"{strong} >= {weak}: success {100 * a['success_rate']:.1f} vs {100 * b['success_rate']:.1f} % "
+            f"{succ}{' (intervals overlap)' if overlap else ''}; trajectory L1 "
+            f"{ta if ta is None else f'{ta:.2f}'} vs {tb if tb is None else f'{tb:.2f}'} px {traj}"
+        )
+    return lines
+
+
+def main() -> None:
+    from d2a_bench.generator.configuration_generator import VARIANTS
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--data", required=True, help="training dataset (the same for every variant)")
+    parser.add_argument("--val", help="held-out dataset for the training-time validation figures")
+    parser.add_argument("--autoencoder-from", required=True, help="the autoencoder every variant shares")
+    parser.add_argument("--steps", type=int, default=1000, help="denoiser steps per variant (default 1000)")
+    parser.add_argument("--work", required=True, help="checkpoints and evaluation runs go here")
+    parser.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated (default: all six)")
+    parser.add_argument("--suite", default="standard")
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--keep", help="copy finished results.json here as <variant>.json; count those there")
+    args = parser.parse_args()
+
+    work = Path(args.work)
+    keep = Path(args.keep) if args.keep else None
+    variants = [v.strip() for v in args.variants.split(",") if v.strip()]
+    unknown = [v for v in variants if v not in VARIANTS]
+    if unknown:
+        parser.error(f"unknown variants {unknown}; choose from {', '.join(VARIANTS)}")
+    runs: dict[str, Path] = {}
+    minutes: dict[str, float] = {}
+    for variant in variants:
+        if keep is not None and (keep / f"{variant}.json").is_file():
+            print(f"{variant}: kept results in {keep}, skipped", flush=True)
+            continue
+        ckpt = work / f"{variant}.pt"
+        start = time.monotonic()
+        train = ["train-generator", "--data", args.data, "--out", str(ckpt), "--variant", variant]
+        train += ["--steps", str(args.steps), "--autoencoder-from", args.autoencoder_from, "--device", "cpu"]
+        run(train + (["--val", args.val] if args.val else []))
+        minutes[variant] = (time.monotonic() - start) / 60
+        out = work / f"eval-{variant}"
+        run(
+            [
+                *(
+                    "evaluate",
+                    "--method",
+                    "ours",
+                    "--variant",
+                    variant,
+                    "--method-option",
+                    f"checkpoint={ckpt}",
+                ),
+                *("--suite", args.suite, "--out", str(out), "--workers", str(args.workers)),
+            ]
+        )
+        runs[variant] = out / "results.json"
+        if keep is not None:
+            keep.mkdir(parents=True, exist_ok=True)
+            doc = json.loads(runs[variant].read_text())
+            doc["ablation"] = {"steps": args.steps, "val_policy_joint_mae_rad": _val_joint_mae(ckpt)}
+            (keep / f"{variant}.json").write_text(json.dumps(doc, indent=1))
+
+    results: dict[str, dict[str, Any]] = {}
+    for variant in VARIANTS:
+        kept = keep / f"{variant}.json" if keep else None
+        path = kept if kept is not None and kept.is_file() else runs.get(variant)
+        if path is not None:
+            results[variant] = json.loads(Path(path).read_text())
+    print()
+    print(
+        "| variant | steps | success [%] (95 % CI) | traj. L1 [px] | depth PSNR [dB] | val joint MAE [rad] |"
+    )
+    print("|---|---|---|---|---|---|")
+    for variant, doc in results.items():
+        ab = doc.get("ablation", {})
+        steps = ab.get("steps", args.steps)
+        mae = ab.get("val_policy_joint_mae_rad", _val_joint_mae(work / f"{variant}.pt"))
+        low, high = doc["success_ci95"]
+        psnr = doc.get("depth_psnr_db")
+        print(
+            f"| {VARIANTS[variant].label} | {steps} | {100 * doc['success_rate']:.1f} "
+            f"({100 * low:.1f}-{100 * high:.1f}) | {doc['traj_l1_px']:.2f} | "
+            f"{'n/a' if psnr is None else f'{psnr:.1f}'} | {'n/a' if mae is None else f'{mae:.4f}'} |"
+        )
+    print()
+    for line in ordering_lines(results):
+        print(line)
+    for variant, value in minutes.items():
+        print(f"{variant}: training {value:.1f} min this sitting")
+    if runs:  # the paired per-seed comparison of this sitting's runs
+        run(["report", *(str(p.parent) for p in runs.values())])
+
+
+if __name__ == "__main__":
+    main()
