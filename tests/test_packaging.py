@@ -38,8 +38,14 @@ def test_wheel_installs_and_runs_outside_the_checkout(tmp_path: Path):
     assert "d2a_bench/_data/assets/scenes/pick_place_scene.xml" in names
     assert "d2a_bench/_data/assets/textures/table_wood.png" in names
     assert not any("franka" in n for n in names), "the Panda model must come from gymnasium-robotics"
-    for shipped in ("policy/checkpoints/rgbd.pt", "policy/checkpoints/rgb.pt", "generator/checkpoints/full.pt"):
-        assert f"d2a_bench/{shipped}" in names, f"{shipped} must ship: evaluate --method ours works out of the box"
+    for shipped in (
+        "policy/checkpoints/rgbd.pt",
+        "policy/checkpoints/rgb.pt",
+        "generator/checkpoints/full.pt",
+    ):
+        assert f"d2a_bench/{shipped}" in names, (
+            f"{shipped} must ship: evaluate --method ours works out of the box"
+        )
 
     target = tmp_path / "site"
     install = subprocess.run(
