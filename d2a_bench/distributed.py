@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+from datetime import timedelta
 
 import torch
 import torch.distributed as dist
@@ -21,6 +22,8 @@ import torch.distributed as dist
 from d2a_bench.errors import InvalidArgumentError
 
 DEVICES = ("auto", "cpu", "cuda")
+WAIT_LIMIT = timedelta(hours=3)
+"""How long a process waits in a collective for the others (rank 0 alone trains stage 1)."""
 
 
 @dataclass(frozen=True)
@@ -69,7 +72,9 @@ def start(device: str = "auto") -> Workers:
     if world > 1 and not dist.is_initialized():
         if dev.type == "cuda":
             torch.cuda.set_device(dev)
-        dist.init_process_group("nccl" if dev.type == "cuda" else "gloo")
+        # The other ranks wait while rank 0 trains the autoencoder stage or validates: far
+        # longer than the default collective timeout (10 min for NCCL).
+        dist.init_process_group("nccl" if dev.type == "cuda" else "gloo", timeout=WAIT_LIMIT)
     return Workers(rank, world, dev)
 
 
