@@ -23,10 +23,10 @@ suites:
       oracle: {min_success: 0.7}        # upper bound: ground-truth video
       first-frame: {max_success: 0.1}   # lower bound: nothing moves
       # The shipped generator (full.pt). Measured: 0/10, trajectory L1 16.03 px, depth PSNR
-      # 17.1 dB. Its success is 0, so a success floor could not fail: the depth floor
-      # catches a generator that falls back to copying the first frame (15.4 dB on the
-      # standard suite), the trajectory ceiling one that loses the objects. Policy
-      # regressions are caught by the oracle's floor.
+      # 17.06 dB. Its success is 0, so a success floor could not fail: the depth floor
+      # catches a generator that falls back to copying the first frame (15.59 dB on these
+      # cases), the trajectory ceiling one that loses the objects (first-frame: 14.71 px).
+      # Policy regressions are caught by the oracle's floor.
       ours: {min_depth_psnr_db: 16.5, max_traj_l1_px: 18.0}
   standard:
     env: D2A-PickPlace-v0
