@@ -30,6 +30,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 ORDER = ("full", "trajectory-3d", "trajectory-2d", "point", "first-frame")
 """The paper's ordering, strongest conditioning first (first-frame-depth sits outside it)."""
 
@@ -49,23 +51,50 @@ def _val_joint_mae(checkpoint: Path) -> float | None:
     return vals[-1] if vals else None
 
 
+def _verdict(better: bool, equal: bool) -> str:
+    return "tie" if equal else ("holds" if better else "does not hold")
+
+
+def paired_traj_difference(a: dict[str, Any], b: dict[str, Any]) -> tuple[float, float] | None:
+    """Mean per-seed difference of trajectory L1 (a - b) [px] and its 95 % half-width, same seeds only."""
+    tb = {c["seed"]: c.get("traj_l1_px") for c in b["cases"]}
+    diffs = [
+        c["traj_l1_px"] - tb[c["seed"]]
+        for c in a["cases"]
+        if c.get("traj_l1_px") is not None and tb.get(c["seed"]) is not None
+    ]
+    if len(diffs) < 2:
+        return None
+    d = np.asarray(diffs)
+    return float(d.mean()), float(1.96 * d.std(ddof=1) / np.sqrt(len(d)))
+
+
 def ordering_lines(results: dict[str, dict[str, Any]]) -> list[str]:
-    """For each adjacent pair of ORDER present in ``results``: does the stronger one do at least as well?"""
+    """For each adjacent pair of ORDER present in ``results``: does the stronger one do at least as well?
+
+    Success is compared with the Wilson intervals beside it; trajectory error with the paired
+    per-seed difference and its 95 % interval (the runs share their seeds).
+    """
     present = [v for v in ORDER if v in results]
     lines = []
     for strong, weak in itertools.pairwise(present):
         a, b = results[strong], results[weak]
-        succ = "holds" if a["success_rate"] >= b["success_rate"] else "does not hold"
-        ta, tb = a.get("traj_l1_px"), b.get("traj_l1_px")
-        traj = "n/a" if ta is None or tb is None else ("holds" if ta <= tb else "does not hold")
-        overlap = (
-            a["success_ci95"][0] <= b["success_ci95"][1] and b["success_ci95"][0] <= a["success_ci95"][1]
+        sa, sb = a["success_rate"], b["success_rate"]
+        (la, ha), (lb, hb) = a["success_ci95"], b["success_ci95"]
+        overlap = la <= hb and lb <= ha
+        line = (
+            f"{strong} >= {weak}: success {100 * sa:.1f} vs {100 * sb:.1f} % {_verdict(sa > sb, sa == sb)}"
+            f"{' (intervals overlap)' if overlap else ''}"
         )
-        lines.append(
-            f"{strong} >= {weak}: success {100 * a['success_rate']:.1f} vs {100 * b['success_rate']:.1f} % "
-            f"{succ}{' (intervals overlap)' if overlap else ''}; trajectory L1 "
-            f"{ta if ta is None else f'{ta:.2f}'} vs {tb if tb is None else f'{tb:.2f}'} px {traj}"
-        )
+        diff = paired_traj_difference(a, b)
+        if diff is not None:
+            mean, half = diff
+            within = " (within noise)" if abs(mean) <= half else ""
+            line += (
+                f"; trajectory L1 {a['traj_l1_px']:.2f} vs {b['traj_l1_px']:.2f} px "
+                f"{_verdict(mean < 0, mean == 0)}, paired difference {mean:+.2f} +- {half:.2f} px{within}"
+            )
+        lines.append(line)
     return lines
 
 
