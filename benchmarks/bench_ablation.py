@@ -4,10 +4,11 @@ Each variant is trained through the command line with the same data, the same
 autoencoder (``--autoencoder-from``, so only the denoiser differs), the same
 number of denoiser steps and the same seed, then evaluated on a suite with
 ``--method ours --variant V``. Both stages resume: re-running the same command
-continues an interrupted training and skips finished evaluations. The script
-ends with ``d2a-bench report``'s table of every evaluated variant and says, pair
-by pair, whether the paper's ordering (full >= 3-D >= 2-D >= point >= first
-frame) holds here for success and for trajectory error. It reports what it
+continues an interrupted training and an evaluation reuses its finished cases.
+The script ends with a table of every evaluated variant (``d2a-bench report``'s
+paired comparison follows for this sitting's runs) and says, pair by pair,
+whether the paper's ordering (full >= 3-D >= 2-D >= point >= first frame)
+holds here for success and for trajectory error. It reports what it
 measures; nothing is tuned toward the ordering.
 
     python benchmarks/bench_ablation.py --data data/train --val data/val \\

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -102,7 +101,9 @@ def _train_generator(args: argparse.Namespace) -> int:
         autoencoder_from=Path(args.autoencoder_from) if args.autoencoder_from else None,
         device=args.device,
     )
-    if int(os.environ.get("RANK", "0")) != 0:
+    from d2a_bench.distributed import launched_rank
+
+    if launched_rank() != 0:
         return 0  # under torchrun, rank 0 reports
     last = next((e for e in reversed(state["log"]) if "val_policy_joint_mae_rad" in e), None)
     figures = (

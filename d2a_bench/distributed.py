@@ -64,10 +64,15 @@ def resolve_device(name: str, local_rank: int = 0) -> torch.device:
     return torch.device("cuda", local_rank % torch.cuda.device_count())
 
 
+def launched_rank() -> int:
+    """This process's rank as ``torchrun`` set it (0 when launched plainly)."""
+    return int(os.environ.get("RANK", "0"))
+
+
 def start(device: str = "auto") -> Workers:
     """Joins ``torchrun``'s process group when launched by it (WORLD_SIZE > 1); else one process."""
     world = int(os.environ.get("WORLD_SIZE", "1"))
-    rank = int(os.environ.get("RANK", "0"))
+    rank = launched_rank()
     dev = resolve_device(device, int(os.environ.get("LOCAL_RANK", "0")))
     if world > 1 and not dist.is_initialized():
         if dev.type == "cuda":

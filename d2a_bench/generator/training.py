@@ -141,7 +141,7 @@ def _train(
     train = train or GeneratorTrainConfig()
     torch.set_num_threads(train.threads)
     torch.manual_seed(train.seed)
-    workers.share(train.batch)  # an uneven split fails before any work
+    mine = workers.share(train.batch)  # an uneven split fails before any work
     progress = progress and workers.is_main
     resumed = read_resumable(out, cfg)  # before the data: a wrong --out fails fast
     data = load_videos(Path(data_dir), cfg)
@@ -212,7 +212,6 @@ def _train(
         total=train.steps, initial=state["step"], desc=f"generator {cfg.variant}", disable=not progress
     )
     running = None
-    mine = workers.share(train.batch)
     while state["step"] < train.steps:
         # Every process draws the whole global batch, so the generator stays in step, and keeps its slice.
         idx = torch.randint(0, lat.videos.shape[0], (train.batch,), generator=gen)
