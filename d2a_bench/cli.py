@@ -6,6 +6,7 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from d2a_bench.errors import D2AError, InvalidArgumentError
 
@@ -13,7 +14,15 @@ from d2a_bench.errors import D2AError, InvalidArgumentError
 def _generate(args: argparse.Namespace) -> int:
     from d2a_bench.dataset.generate import generate_dataset
 
-    manifest = generate_dataset(args.env, args.episodes, args.seed, Path(args.out), args.workers)
+    manifest = generate_dataset(
+        args.env,
+        args.episodes,
+        args.seed,
+        Path(args.out),
+        args.workers or 1,
+        executor=_executor_factory(args),
+        shard_size=_shard_size(args),
+    )
     print(
         f"{args.out}: {manifest['n_episodes']} episodes, {manifest['n_success']} successful "
         f"({100 * manifest['expert_success_rate']:.1f} %), {manifest['n_failed']} failed (kept in failed/)"
@@ -69,7 +78,12 @@ def _train_policy(args: argparse.Namespace) -> int:
         Path(args.val) if args.val else None,
         train,
         autoencoder_from=Path(args.autoencoder_from) if args.autoencoder_from else None,
+        device=args.device,
     )
+    from d2a_bench.distributed import launched_rank
+
+    if launched_rank() != 0:
+        return 0  # under torchrun, rank 0 reports
     last = next((e for e in reversed(state["log"]) if "joint_mae_rad" in e), None)
     figures = (
         f", val joint MAE {last['joint_mae_rad']:.4f} rad, gripper acc {last['gripper_acc']:.3f}"
@@ -161,8 +175,11 @@ def _evaluate(args: argparse.Namespace) -> int:
         suite=args.suite,
         method_options=options,
         policy=args.policy,
-        workers=args.workers,
+        workers=args.workers or 1,
         force=args.force,
+        executor=_executor_factory(args),
+        shard_size=_shard_size(args),
+        generation_gpus=args.generation_gpus,
     )
     print((Path(args.out) / "results.md").read_text())
     errors = f"; {doc['n_errors']} case(s) errored (see results.json)" if doc["n_errors"] else ""
@@ -205,6 +222,68 @@ def _envs(args: argparse.Namespace) -> int:
     return 0
 
 
+def _executor_factory(args: argparse.Namespace) -> Callable[[], Any]:
+    """Makes the executor when the command has checked its other arguments."""
+    from d2a_bench.executors import make_executor
+
+    def factory() -> Any:
+        return make_executor(
+            args.executor, args.workers, address=args.address, connect_timeout_s=args.connect_timeout
+        )
+
+    return factory
+
+
+def _shard_size(args: argparse.Namespace) -> int:
+    from d2a_bench.executors import DEFAULT_SHARD_SIZE
+
+    return int(args.shard_size if args.shard_size is not None else DEFAULT_SHARD_SIZE[args.executor])
+
+
+def _add_executor_arguments(p: argparse.ArgumentParser) -> None:
+    """Where the work runs: ``--executor local|ray`` and its settings (see ``d2a_bench.executors``)."""
+    from d2a_bench.executors import DEFAULT_SHARD_SIZE, EXECUTORS
+
+    p.add_argument(
+        "--workers",
+        type=int,
+        help="local: worker processes (default 1); ray: shards in flight (default: as many as the "
+        "cluster's CPUs allow; without --address also the CPUs of the Ray instance started here)",
+    )
+    p.add_argument(
+        "--executor",
+        choices=EXECUTORS,
+        default="local",
+        help="local: spawned processes on this machine (default); ray: Ray tasks, needs d2a-bench[ray]",
+    )
+    p.add_argument(
+        "--address",
+        help="with --executor ray: a Ray head's HOST:PORT, ray://HOST:PORT or auto "
+        "(default: start a Ray instance on this machine); --out must be on a filesystem every node sees",
+    )
+    p.add_argument(
+        "--shard-size",
+        type=int,
+        help="episodes a task: what a lost worker costs and a re-run redoes "
+        f"(default {DEFAULT_SHARD_SIZE['local']} local, {DEFAULT_SHARD_SIZE['ray']} ray)",
+    )
+    p.add_argument(
+        "--connect-timeout",
+        type=float,
+        help="seconds a Ray head may take to answer (default 15)",
+    )
+
+
+def _add_device_argument(p: argparse.ArgumentParser, command: str) -> None:
+    p.add_argument(
+        "--device",
+        choices=("auto", "cpu", "cuda"),
+        default="auto",
+        help="auto: this process's GPU when torch sees one, else the CPU. Several processes: launch with "
+        f"torchrun --nproc-per-node N -m d2a_bench {command} ... (data parallel; gloo on CPUs)",
+    )
+
+
 def _add_case_arguments(p: argparse.ArgumentParser) -> None:
     """Which cases a command runs: ``--suite`` or ``--episodes/--seed/--env`` (see ``_cases_from``)."""
     p.add_argument("--suite", help="a suite of benchmarks.yaml (smoke, standard, ...)")
@@ -223,7 +302,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=int, required=True, help="number of episodes N")
     p.add_argument("--seed", type=int, default=0, help="episode i uses seed S + i (default 0)")
     p.add_argument("--out", required=True, help="dataset folder (created; a re-run resumes it)")
-    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    _add_executor_arguments(p)
     p.set_defaults(run=_generate)
 
     p = sub.add_parser("validate", help="re-read a dataset completely; exit 1 if anything is broken")
@@ -256,6 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, help="policy steps (default: TrainConfig.steps)")
     p.add_argument("--ae-steps", type=int, help="autoencoder steps (default: TrainConfig.ae_steps)")
     p.add_argument("--autoencoder-from", help="reuse the autoencoder of this checkpoint (skips stage 1)")
+    _add_device_argument(p, "train-policy")
     p.set_defaults(run=_train_policy)
 
     from d2a_bench.generator.configuration_generator import VARIANTS
@@ -270,20 +350,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ae-steps", type=int, help="autoencoder steps (default: GeneratorTrainConfig.ae_steps)")
     p.add_argument("--autoencoder-from", help="reuse this checkpoint's autoencoder (skips stage 1)")
     p.add_argument("--width", type=int, help="override the DiT width (e.g. to try the paper config on CPU)")
-    p.add_argument(
-        "--device",
-        choices=("auto", "cpu", "cuda"),
-        default="auto",
-        help="auto: this process's GPU when torch sees one, else the CPU. Several GPUs: launch with "
-        "torchrun --nproc-per-node N -m d2a_bench train-generator ... (data parallel)",
-    )
+    _add_device_argument(p, "train-generator")
     p.set_defaults(run=_train_generator)
 
     p = sub.add_parser("evaluate", help="score a method: generate, regress joints, replay, measure")
     p.add_argument("--method", required=True, help="oracle, first-frame, external, or an installed plugin")
     _add_case_arguments(p)
     p.add_argument("--out", required=True, help="results folder (created; a re-run resumes it)")
-    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    _add_executor_arguments(p)
+    p.add_argument(
+        "--generation-gpus",
+        type=float,
+        default=0.0,
+        help="with --executor ray: GPUs each video-generation task asks for (scoring stays on CPUs)",
+    )
     p.add_argument(
         "--policy", help="rgbd, rgb or a checkpoint file (default: rgbd for methods with depth, else rgb)"
     )

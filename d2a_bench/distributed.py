@@ -52,6 +52,26 @@ class Workers:
         if self.world_size > 1:
             dist.barrier()
 
+    def wrap(self, module: torch.nn.Module) -> torch.nn.Module:
+        """``module`` in ``DistributedDataParallel`` when there are several processes, else as it is.
+
+        Wrapping broadcasts rank 0's weights, so every process starts alike.
+        """
+        if self.world_size == 1:
+            return module
+        from torch.nn.parallel import DistributedDataParallel
+
+        ids = [self.device.index] if self.device.type == "cuda" else None
+        return DistributedDataParallel(module, device_ids=ids)
+
+    def mean(self, value: torch.Tensor) -> float:
+        """A scalar averaged over the processes (what one process on the whole batch would log)."""
+        if self.world_size > 1:
+            value = value.clone()
+            dist.all_reduce(value)
+            value /= self.world_size
+        return float(value.item())
+
 
 def resolve_device(name: str, local_rank: int = 0) -> torch.device:
     """``auto`` is the process's GPU when torch sees one, else the CPU."""

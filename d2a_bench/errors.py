@@ -33,3 +33,11 @@ class DatasetError(D2AError):
 
 class SimulationError(D2AError, RuntimeError):
     """The simulator or the expert could not do what was asked."""
+
+
+class ExecutorError(D2AError, RuntimeError):
+    """An executor could not run the work: a cluster that does not answer, a shard lost for good."""
+
+
+class MissingExtraError(D2AError, ImportError):
+    """A feature needs an optional extra that is not installed; the message names it."""

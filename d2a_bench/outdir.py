@@ -5,16 +5,27 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import socket
 from pathlib import Path
 from typing import Any
 
 from d2a_bench.errors import DatasetError
 
 
+def _writer_tag() -> str:
+    """Tells writers apart on a shared filesystem: host and process."""
+    return f"{socket.gethostname()}-{os.getpid()}"
+
+
 def write_json(path: Path, data: Any) -> None:
     """Writes JSON atomically (temporary file, then rename)."""
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=1))
+    write_text_atomically(path, json.dumps(data, indent=1))
+
+
+def write_text_atomically(path: Path, text: str) -> None:
+    """Writes ``text`` to a temporary sibling, then renames it onto ``path``."""
+    tmp = path.with_name(f".{path.name}.tmp-{_writer_tag()}")
+    tmp.write_text(text)
     os.replace(tmp, path)
 
 
@@ -60,7 +71,7 @@ def claim(root: Path, identity_file: str, wanted: dict[str, Any], kind: str) -> 
 
 
 def remove_stale_temporaries(folder: Path) -> None:
-    """Deletes what killed writers left (``.NAME.tmp-PID`` entries)."""
+    """Deletes what killed writers left (``.NAME.tmp-HOST-PID`` entries); only when no writer runs."""
     if not folder.is_dir():
         return
     for stale in folder.glob(".*.tmp-*"):
@@ -72,7 +83,7 @@ def remove_stale_temporaries(folder: Path) -> None:
 
 def temporary_sibling(final: Path) -> Path:
     """An empty temporary folder beside ``final``, to be renamed onto it when complete."""
-    tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}")
+    tmp = final.with_name(f".{final.name}.tmp-{_writer_tag()}")
     if tmp.exists():
         shutil.rmtree(tmp)
     tmp.mkdir(parents=True)

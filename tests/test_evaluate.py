@@ -52,13 +52,18 @@ def test_run_writes_the_documented_results(first_frame_run):
 
 
 def test_rerun_resumes_and_reuses_cached_videos(first_frame_run):
+    """A re-run does nothing; without the records it rescores from the cache; --force regenerates."""
+    import shutil
+
+    from d2a_bench.evaluation.runner import SHARDS_DIR
+
     out, _ = first_frame_run
     again = evaluate("first-frame", out, env_id="D2A-PickPlace-v0", episodes=2, seed=SEED, progress=False)
     assert [c["seed"] for c in again["cases"]] == [SEED, SEED + 1]  # nothing re-run
-    (out / "cases.jsonl").unlink()
+    shutil.rmtree(out / SHARDS_DIR)
     cached = evaluate("first-frame", out, env_id="D2A-PickPlace-v0", episodes=1, seed=SEED, progress=False)
     assert cached["cases"][0]["cached_video"] is True
-    (out / "cases.jsonl").unlink()
+    shutil.rmtree(out / SHARDS_DIR)
     forced = evaluate(
         "first-frame", out, env_id="D2A-PickPlace-v0", episodes=1, seed=SEED, force=True, progress=False
     )

@@ -254,6 +254,7 @@ def test_torchrun_data_parallel_steps_are_the_single_process_steps(small_dataset
             "--nproc-per-node",
             "2",
             str(script),
+            "generator",
             str(small_dataset),
             str(parallel),
         ],

@@ -139,3 +139,62 @@ def test_bad_checkpoints_are_named(tmp_path, tiny_checkpoint):
     torch.save(ckpt, other)
     with pytest.raises(CheckpointError, match="does not match"):
         load_policy(other)
+
+
+def _torchrun(*args: str) -> None:
+    """Runs tests/ddp_train.py with two gloo processes."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).with_name("ddp_train.py")
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "torch.distributed.run",
+            "--standalone",
+            "--nproc-per-node",
+            "2",
+            str(script),
+            *args,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+
+
+def test_torchrun_gradients_are_the_single_process_gradients(small_dataset, tmp_path):
+    """Two gloo processes, each with half of a batch, get the gradients of one process on all of it."""
+    from ddp_train import policy_gradients
+
+    single, parallel = tmp_path / "single.pt", tmp_path / "ddp.pt"
+    policy_gradients(small_dataset, single)
+    _torchrun("policy-gradients", str(small_dataset), str(parallel))
+    a, b = torch.load(single), torch.load(parallel)
+    assert a.keys() == b.keys() and len(a) > 20
+    for name, grad in a.items():
+        assert torch.allclose(grad, b[name], rtol=1e-4, atol=1e-7), name
+    assert max(float(g.abs().max()) for g in a.values()) > 1e-3  # not a vacuous comparison
+
+
+def test_torchrun_training_ends_where_one_process_ends(small_dataset, tmp_path):
+    """`train_policy` under torchrun (both stages data-parallel) ends on the single-process weights.
+
+    Weight matrices agree to 1e-6 (without DDP's averaging they differ by ~2e-3 after these
+    steps). Bias vectors are left out: key biases and biases before a per-channel GroupNorm
+    have a zero gradient in exact arithmetic, and Adam turns its float noise into +-lr steps.
+    """
+    single, parallel = tmp_path / "single.pt", tmp_path / "ddp.pt"
+    train_policy(small_dataset, single, "rgbd", None, QUICK, TINY, progress=False, device="cpu")
+    _torchrun("policy", str(small_dataset), str(parallel))
+    a = torch.load(single, weights_only=False)
+    b = torch.load(parallel, weights_only=False)
+    assert a["state"]["step"] == b["state"]["step"] == QUICK.steps
+    assert a["state"]["stage"] == b["state"]["stage"] == "policy"
+    matrices = [n for n, w in a["model"].items() if w.dim() >= 2 and w.is_floating_point()]
+    assert len(matrices) > 20
+    for name in matrices:
+        assert torch.allclose(a["model"][name], b["model"][name], atol=1e-6), name

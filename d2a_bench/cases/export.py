@@ -18,10 +18,14 @@ from d2a_bench.cases.io import write_case, write_png
 from d2a_bench.checks import check_count
 from d2a_bench.conditioning.case import case_from_episode
 from d2a_bench.conditioning.reference import colour_bar
+from d2a_bench.executors import Job, LocalExecutor, Shard, Stage, plan_shards, worker_state
 from d2a_bench.outdir import claim, commit, temporary_sibling, write_json
-from d2a_bench.parallel import run_indexed, worker_state
 from d2a_bench.registration import get_env_config
 from d2a_bench.versions import versions
+
+
+def _export_shard(shard: Shard, previous: None = None) -> list[dict[str, Any]]:
+    return [_export_one(i) for i in shard.indices]
 
 
 def _export_one(index: int) -> dict[str, Any]:
@@ -93,19 +97,16 @@ def export_cases(
     claim(out, L.IDENTITY_FILE, identity, "case set")
     done = _finished(out)
     todo = [i for i in range(episodes) if i not in done]
-    results = run_indexed(
+    job = Job(
         env_id,
-        _export_one,
-        todo,
-        workers=workers,
-        args={"root": str(out), "base_seed": seed, "formats": names},
+        {"root": str(out), "base_seed": seed, "formats": names},
+        (Stage("export", _export_shard),),
         desc=f"export-cases {env_id}",
-        total=episodes,
-        progress=progress,
     )
-    for entry in results:
-        done[entry["index"]] = entry
-        write_json(out / ".progress.json", list(done.values()))
+    with LocalExecutor(workers) as pool:
+        for _, entries in pool.execute(job, plan_shards(todo, 1), total=episodes, progress=progress):
+            done.update((e["index"], e) for e in entries)
+            write_json(out / ".progress.json", list(done.values()))
     cam, ep = config.camera, config.episode
     write_png(out / L.COLOURBAR_FILE, colour_bar(config.depth))
     (out / L.FORMAT_FILE).write_text(format_md_for(env_id, names))

@@ -67,36 +67,68 @@ def _read_cached(folder: Path) -> Video:
     return Video(read_mp4(folder / "rgb.mp4"), read_depth(depth) if depth.is_file() else None)
 
 
+@dataclass(frozen=True)
+class Generation:
+    """How a case's video was obtained, or why it could not be.
+
+    Attributes:
+        cached: The video was in the cache before this run asked for it.
+        generate_s: Seconds spent obtaining it (generating, or reading the cache).
+        folder: Its cache folder's name under the cache root (None: not cached, e.g. ``external``).
+        error: Why there is no video (the method raised, the video was malformed).
+    """
+
+    cached: bool = False
+    generate_s: float = 0.0
+    folder: str | None = None
+    error: str | None = None
+
+
 def obtain_video(
     method: VideoGenerator, case: Case, seed: int, truth: Video, cache_root: Path, force: bool
-) -> tuple[Video, bool, float]:
-    """The method's video for the case, through the cache: (video, from_cache, generate seconds).
+) -> tuple[Video | None, Generation]:
+    """The method's video for the case, through the cache; any failure lands in the ``error``.
 
     Every video is scored as it comes back from the cache's H.264 file (depth
     stays lossless), so all methods meet the policy through the same codec;
     videos of methods that are not ``cacheable`` (``external``) are read where they are.
     """
     start = time.perf_counter()
-    if not method.cacheable:
-        video = method.generate(case)
-        video.check(case)
-        return video, False, time.perf_counter() - start
-    folder = cache_root / f"{case.case_id}-{cache_key(method, case, seed)}"
-    hit = (folder / "rgb.mp4").is_file() and not force
-    if not hit:
-        video = method.generate(case, truth if method.needs_ground_truth else None)
-        video.check(case)
-        if not method.outputs_depth:
-            video = Video(video.rgb)
-        if force and folder.exists():
-            import shutil
+    try:
+        if not method.cacheable:
+            video = method.generate(case)
+            video.check(case)
+            return video, Generation(generate_s=time.perf_counter() - start)
+        name = f"{case.case_id}-{cache_key(method, case, seed)}"
+        folder = cache_root / name
+        hit = (folder / "rgb.mp4").is_file() and not force
+        if not hit:
+            video = method.generate(case, truth if method.needs_ground_truth else None)
+            video.check(case)
+            if not method.outputs_depth:
+                video = Video(video.rgb)
+            if force and folder.exists():
+                import shutil
 
-            shutil.rmtree(folder)
-        _write_cached(folder, video, case.fps)
-    elapsed = time.perf_counter() - start
-    video = _read_cached(folder)
+                shutil.rmtree(folder)
+            _write_cached(folder, video, case.fps)
+        elapsed = time.perf_counter() - start
+        video = _read_cached(folder)
+        video.check(case)
+    except (MethodError, D2AError, OSError, ValueError) as exc:
+        return None, Generation(error=f"{type(exc).__name__}: {exc}")
+    except Exception as exc:  # a plugin's own bug must not end the run
+        return None, Generation(error=f"{method.name} raised {type(exc).__name__}: {exc}")
+    return video, Generation(hit, elapsed, name)
+
+
+def read_generated(case: Case, cache_root: Path, generation: Generation) -> Video | None:
+    """The cached video that :func:`obtain_video` left for the case (for a separate scoring task)."""
+    if generation.error is not None or generation.folder is None:
+        return None
+    video = _read_cached(cache_root / generation.folder)
     video.check(case)
-    return video, hit, elapsed
+    return video
 
 
 @dataclass(frozen=True, eq=False)
@@ -119,16 +151,18 @@ def score_case(
     seed: int,
     episode: Episode,
     case: Case,
-    method: VideoGenerator,
+    video: Video | None,
+    generation: Generation,
     policies: dict[str, Any],
     policy_choice: str | None,
     env: Any,
     replay_config: ReplayConfig,
-    cache_root: Path,
-    force: bool,
     consistency: dict[str, Any] | None = None,
 ) -> Scored:
-    """Runs the whole pipeline on one case; any failure lands in the record's ``error``."""
+    """Scores the method's video of one case (policy, replay, metrics) into its record.
+
+    A case without a video (``generation.error``) is recorded as an error.
+    """
     from d2a_bench.policy.inference import predict
 
     record: dict[str, Any] = {
@@ -143,19 +177,12 @@ def score_case(
         "traj_l1_px": None,
         "timing_s": {},
     }
-    truth = Video(episode.rgb, episode.depth_m)
-    try:
-        video, cached, gen_s = obtain_video(method, case, seed, truth, cache_root, force)
-    except (MethodError, D2AError, OSError, ValueError) as exc:
-        record["error"] = f"{type(exc).__name__}: {exc}"
+    if video is None:
+        record["error"] = generation.error or "no video"
         record["reason"] = "error"
         return Scored(record)
-    except Exception as exc:  # a plugin's own bug must not end the run
-        record["error"] = f"{method.name} raised {type(exc).__name__}: {exc}"
-        record["reason"] = "error"
-        return Scored(record)
-    record["cached_video"] = cached
-    record["timing_s"]["generate"] = gen_s
+    record["cached_video"] = generation.cached
+    record["timing_s"]["generate"] = generation.generate_s
 
     name = policy_choice or ("rgbd" if video.depth_m is not None else "rgb")
     record["policy"] = name

@@ -41,15 +41,34 @@ def _mean_of(cases: list[dict[str, Any]], key: str) -> float | None:
     return float(np.mean(values)) if values else None
 
 
+RUN_FIELDS = ("timing", "timing_s")
+"""Keys of ``results.json`` (top level and per case) that measure the run rather than the method."""
+
+
+def without_run_fields(doc: dict[str, Any]) -> dict[str, Any]:
+    """``results.json`` less :data:`RUN_FIELDS`: what must be equal across executors and re-runs."""
+    out = {k: v for k, v in doc.items() if k not in RUN_FIELDS}
+    out["cases"] = [{k: v for k, v in c.items() if k not in RUN_FIELDS} for c in doc.get("cases", [])]
+    return out
+
+
 def summarise(
     cases: list[dict[str, Any]],
     config: dict[str, Any],
     *,
     wall_s: float,
-    workers: int,
+    workers: int | None,
     versions: dict[str, str],
+    executor: dict[str, Any] | None = None,
+    shard_size: int = 1,
 ) -> dict[str, Any]:
-    """The ``results.json`` document of one run (DESIGN.md's fields, and more)."""
+    """The ``results.json`` document of one run (DESIGN.md's fields, and more).
+
+    Everything about how the run went (wall time, executor, workers, shard size,
+    per-case seconds) is under ``timing`` and the cases' ``timing_s``
+    (:data:`RUN_FIELDS`); the rest depends only on the method, the cases and the
+    versions, whichever executor ran them.
+    """
     n = len(cases)
     wins = sum(bool(c["success"]) for c in cases)
     low, high = wilson_interval(wins, n)
@@ -80,7 +99,13 @@ def summarise(
         ),
         "policies": policies,
         "seeds": [c["seed"] for c in cases],
-        "timing": {"wall_s": wall_s, "workers": workers, "mean_per_case_s": timing},
+        "timing": {
+            "wall_s": wall_s,
+            "workers": workers,
+            **(executor or {"executor": "local"}),
+            "shard_size": shard_size,
+            "mean_per_case_s": timing,
+        },
         "config": config,
         "versions": versions,
         "cases": cases,
@@ -136,9 +161,10 @@ def results_markdown(runs: list[dict[str, Any]]) -> str:
         reasons = ", ".join(f"{k} {v}" for k, v in r["failure_reasons"].items())
         t = r["timing"]
         per = ", ".join(f"{k} {v:.2f} s" for k, v in t["mean_per_case_s"].items())
+        workers = "the cluster's workers" if t["workers"] is None else f"{t['workers']} worker(s)"
         lines.append(
-            f"- {r['method_label']}: {reasons}. Wall time {t['wall_s']:.0f} s on {t['workers']} "
-            f"worker(s); per case: {per}."
+            f"- {r['method_label']}: {reasons}. Wall time {t['wall_s']:.0f} s on {workers} "
+            f"({t.get('executor', 'local')} executor); per case: {per}."
         )
     return "\n".join(lines) + "\n" + _NOTES
 

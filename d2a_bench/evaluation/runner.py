@@ -1,10 +1,18 @@
 """``d2a-bench evaluate``: every case of a run through method -> policy -> replay -> metrics.
 
-Cases run in worker processes (each with its own env, method and policies).
-Each finished case is appended to ``DIR/cases.jsonl`` as it arrives, so a
-killed run resumes where it stopped; generated videos are cached under
+Cases are cut into shards (seed blocks) that an executor runs: local spawned
+processes by default (each with its own env, method and policies), or Ray
+tasks. Each finished shard writes its records to ``DIR/shards/cases-A-B.jsonl``
+in one atomic rename, so a killed worker or run loses at most the shards it
+held and a re-run does only those. Generated videos are cached under
 ``DIR/videos/`` by a hash of (method, method config, case), so a re-run with
 another policy or replay setting does not regenerate them (``--force`` does).
+
+On Ray, a cacheable method's generation is a task of its own (stage
+``generate``, which may hold GPUs) and scoring another (stage ``score``, on
+CPUs), which reads the videos back from the cache; locally both run in the
+same task. Either way every video is scored as read back from the cache, so
+the records are the same.
 """
 
 from __future__ import annotations
@@ -15,19 +23,24 @@ from pathlib import Path
 from typing import Any
 
 from d2a_bench.checks import check_count
-from d2a_bench.errors import InvalidArgumentError
-from d2a_bench.evaluation.case_eval import VIDEO_CACHE, score_case
+from d2a_bench.errors import D2AError, InvalidArgumentError
+from d2a_bench.evaluation.case_eval import VIDEO_CACHE, Generation, obtain_video, read_generated, score_case
 from d2a_bench.evaluation.report import SCHEMA, summarise, write_outputs
+from d2a_bench.executors import ExecutorLike, Job, Shard, Stage, owned, plan_shards, worker_state
+from d2a_bench.methods.base import Video
 from d2a_bench.methods.registry import make_method
-from d2a_bench.outdir import claim
-from d2a_bench.parallel import run_indexed, worker_state
+from d2a_bench.outdir import claim, remove_stale_temporaries, write_text_atomically
 from d2a_bench.replay import ReplayConfig
 from d2a_bench.versions import versions
 
 IDENTITY_FILE = "evaluation.json"
-CASES_FILE = "cases.jsonl"
+SHARDS_DIR = "shards"
+LEGACY_CASES_FILE = "cases.jsonl"
+"""Where runs of d2a-bench 0.1 before executors kept their records (read on resume)."""
 SIDE_BY_SIDE_CASES = 4
 """How many of the first cases get a side-by-side picture."""
+TORCH_THREADS = 1
+"""Torch threads of every evaluation worker, on every executor (results depend on it in the last bits)."""
 
 DEFAULT_REPLAY = ReplayConfig(smoothing_frames=3)
 """The evaluator's replay: a 3-frame moving average over the predicted joints."""
@@ -45,35 +58,87 @@ def _load_policies(choice: str | None, outputs_depth: bool) -> dict[str, Any]:
     )
 
 
-def _evaluate_one(index: int) -> dict[str, Any]:
+def _case(index: int) -> tuple[int, Any, Any, float]:
+    """(seed, episode, case, set-up seconds) of case ``index``, from this worker's env."""
     from d2a_bench.conditioning.case import case_from_episode
     from d2a_bench.rollout import record_episode
 
     state = worker_state()
-    args = state["args"]
-    if "method" not in state:
-        state["method"] = make_method(args["method"], **args["method_options"])
-        state["policies"] = _load_policies(args["policy"], state["method"].outputs_depth)
-        from d2a_bench.metrics.consistency import consistency_backends
-
-        state["consistency"] = consistency_backends()
-    seed = args["base_seed"] + index
+    seed = state["args"]["base_seed"] + index
     start = time.perf_counter()
     episode = record_episode(state["env"], seed, state["expert"])
     case, _ = case_from_episode(episode, f"case_{index:04d}")
-    setup_s = time.perf_counter() - start
+    return seed, episode, case, time.perf_counter() - start
+
+
+def _method() -> Any:
+    state = worker_state()
+    if "method" not in state:
+        args = state["args"]
+        state["method"] = make_method(args["method"], **args["method_options"])
+    return state["method"]
+
+
+def _generate_stage(shard: Shard, previous: None = None) -> dict[int, Generation]:
+    """The shard's videos into the cache (a task of its own on Ray, where it may hold GPUs)."""
+    args = worker_state()["args"]
+    method, cache = _method(), Path(args["root"]) / VIDEO_CACHE
+    made = {}
+    for index in shard.indices:
+        seed, episode, case, _ = _case(index)
+        _, made[index] = obtain_video(
+            method, case, seed, Video(episode.rgb, episode.depth_m), cache, args["force"]
+        )
+    return made
+
+
+def _score_stage(shard: Shard, generated: dict[int, Generation] | None = None) -> list[dict[str, Any]]:
+    """Scores the shard's cases and writes their records in one atomic file (idempotent).
+
+    ``generated`` is the ``generate`` stage's result when generation ran as a
+    task of its own; without it the method generates here.
+    """
+    state = worker_state()
+    args = state["args"]
+    if "policies" not in state:
+        from d2a_bench.metrics.consistency import consistency_backends
+
+        state["policies"] = _load_policies(args["policy"], args["outputs_depth"])
+        state["consistency"] = consistency_backends()
+    root = Path(args["root"])
+    records = [_score_one(index, root, (generated or {}).get(index)) for index in shard.indices]
+    (root / SHARDS_DIR).mkdir(exist_ok=True)
+    write_text_atomically(
+        root / SHARDS_DIR / f"cases-{shard.label}.jsonl", "".join(json.dumps(r) + "\n" for r in records)
+    )
+    return records
+
+
+def _score_one(index: int, root: Path, generation: Generation | None) -> dict[str, Any]:
+    state = worker_state()
+    args = state["args"]
+    seed, episode, case, setup_s = _case(index)
+    cache = root / VIDEO_CACHE
+    video: Video | None
+    if generation is None:
+        truth = Video(episode.rgb, episode.depth_m)
+        video, generation = obtain_video(_method(), case, seed, truth, cache, args["force"])
+    else:
+        try:
+            video = read_generated(case, cache, generation)
+        except (D2AError, OSError, ValueError) as exc:
+            video, generation = None, Generation(error=f"{type(exc).__name__}: {exc}")
     scored = score_case(
         index,
         seed,
         episode,
         case,
-        state["method"],
+        video,
+        generation,
         state["policies"],
         args["policy"],
         state["env"],
         ReplayConfig(**args["replay"]),
-        Path(args["root"]) / VIDEO_CACHE,
-        args["force"],
         state["consistency"],
     )
     record = scored.record
@@ -82,9 +147,7 @@ def _evaluate_one(index: int) -> dict[str, Any]:
         from d2a_bench.evaluation.pictures import side_by_side
 
         replay_frames = _replay_frames(state["env"], seed, scored.joints, scored.outcome.gripper_commands)
-        side_by_side(
-            Path(args["root"]) / "side_by_side" / f"{case.case_id}.gif", case, scored.video, replay_frames
-        )
+        side_by_side(root / "side_by_side" / f"{case.case_id}.gif", case, scored.video, replay_frames)
     return record
 
 
@@ -121,8 +184,18 @@ def evaluate(
     force: bool = False,
     replay_config: ReplayConfig = DEFAULT_REPLAY,
     progress: bool = True,
+    executor: ExecutorLike = None,
+    shard_size: int = 1,
+    generation_gpus: float = 0.0,
 ) -> dict[str, Any]:
     """Evaluates ``method`` on cases ``0 .. episodes-1`` (seeds ``seed + i``) and writes ``out``.
+
+    Args:
+        workers: Local worker processes (when no ``executor`` is given).
+        executor: Where the shards run: an executor, a factory of one, or None for a local
+            pool of ``workers`` (see :data:`d2a_bench.executors.ExecutorLike`).
+        shard_size: Cases a task.
+        generation_gpus: GPUs each generation task asks Ray for (the local pool ignores it).
 
     Returns:
         The content of ``out/results.json``.
@@ -130,6 +203,7 @@ def evaluate(
     check_count("--episodes", episodes)
     check_count("--seed", seed, minimum=0)
     check_count("--workers", workers)
+    check_count("--shard-size", shard_size)
     options = dict(method_options or {})
     probe = make_method(method, **options)  # fails fast on an unknown method or bad options
     if policy is not None and policy == "rgbd" and not probe.outputs_depth:
@@ -147,12 +221,13 @@ def evaluate(
         "policy": policy,
         "replay": replay_config.to_dict(),
     }
+    probe_cacheable = probe.cacheable
     probe.close()
     _load_policies(policy, bool(config["outputs_depth"]))  # a missing or broken checkpoint fails here
     out = Path(out)
     claim(out, IDENTITY_FILE, {"schema": SCHEMA, **config}, "evaluation")
     done = _finished(out)
-    todo = [i for i in range(episodes) if i not in done]
+    shards = plan_shards((i for i in range(episodes) if i not in done), shard_size)
     started = time.perf_counter()
     args = {
         "root": str(out),
@@ -160,46 +235,52 @@ def evaluate(
         "method": method,
         "method_options": options,
         "policy": policy,
+        "outputs_depth": config["outputs_depth"],
         "replay": replay_config.to_dict(),
         "force": force,
     }
-    with (out / CASES_FILE).open("a") as log:
-        wins = sum(bool(r["success"]) for r in done.values())
-        counted = len(done)
+    wins = sum(bool(r["success"]) for r in done.values())
+    counted = len(done)
 
-        def postfix(record: dict[str, Any]) -> str:
-            nonlocal wins, counted
-            wins += bool(record["success"])
-            counted += 1
-            return f"success {wins}/{counted} ({100 * wins / counted:.0f} %)"
+    def postfix(records: list[dict[str, Any]]) -> str:
+        nonlocal wins, counted
+        wins += sum(bool(r["success"]) for r in records)
+        counted += len(records)
+        return f"success {wins}/{counted} ({100 * wins / counted:.0f} %)"
 
-        results = run_indexed(
-            env_id,
-            _evaluate_one,
-            todo,
-            workers=workers,
-            args=args,
-            desc=f"evaluate {method}",
-            total=episodes,
-            progress=progress,
-            postfix=postfix,
-            unit="case",
-        )
-        for record in results:
-            done[record["index"]] = record
-            log.write(json.dumps(record) + "\n")
-            log.flush()
+    with owned(executor, workers) as runner:
+        stages: tuple[Stage, ...] = (Stage("score", _score_stage),)
+        if runner.name != "local" and probe_cacheable:
+            stages = (Stage("generate", _generate_stage, gpus=generation_gpus), *stages)
+        job = Job(env_id, args, stages, torch_threads=TORCH_THREADS, desc=f"evaluate {method}")
+        for _, records in runner.execute(
+            job, shards, total=episodes, progress=progress, postfix=postfix, unit="case"
+        ):
+            done.update((r["index"], r) for r in records)
+        ran = runner.describe()
+    remove_stale_temporaries(out / SHARDS_DIR)
+    remove_stale_temporaries(out / VIDEO_CACHE)
     wall_s = time.perf_counter() - started
     cases = [done[i] for i in range(episodes)]
-    results_doc = summarise(cases, config, wall_s=wall_s, workers=workers, versions=versions())
+    results_doc = summarise(
+        cases,
+        config,
+        wall_s=wall_s,
+        workers=ran.pop("workers", None),
+        versions=versions(),
+        executor=ran,
+        shard_size=shard_size,
+    )
     write_outputs(out, results_doc)
     return results_doc
 
 
 def _finished(out: Path) -> dict[int, dict[str, Any]]:
+    """Records already on disk: every shard file, and the log of runs made before shards."""
     done: dict[int, dict[str, Any]] = {}
-    path = out / CASES_FILE
-    if path.is_file():
+    for path in [out / LEGACY_CASES_FILE, *sorted((out / SHARDS_DIR).glob("cases-*.jsonl"))]:
+        if not path.is_file():
+            continue
         for line in path.read_text().splitlines():
             try:
                 record = json.loads(line)

@@ -135,7 +135,6 @@ def _train(
     workers: distributed.Workers,
 ) -> dict[str, Any]:
     from diffusers import DDPMScheduler
-    from torch.nn.parallel import DistributedDataParallel
 
     cfg = config or GeneratorConfig()
     train = train or GeneratorTrainConfig()
@@ -177,10 +176,7 @@ def _train(
         state = resumed["state"]
     lat = latent_set(data, pipe, progress, set_stats=resumed is None)
     model.train()
-    net: torch.nn.Module = model
-    if workers.world_size > 1:
-        ids = [workers.device.index] if workers.device.type == "cuda" else None
-        net = DistributedDataParallel(model, device_ids=ids)  # also makes every rank start alike
+    net = workers.wrap(model)
     schedule: Any = DDPMScheduler(**noise_schedule(cfg))  # diffusers' config metaclass hides its attributes
     alphas = schedule.alphas_cumprod
     snr = alphas / (1 - alphas)
@@ -231,7 +227,7 @@ def _train(
         torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
         opt.step()
         state["step"] += 1
-        value = _global_mean(loss.detach(), workers)
+        value = workers.mean(loss.detach())
         running = value if running is None else 0.98 * running + 0.02 * value
         bar.update()
         bar.set_postfix(loss=f"{running:.4f}")
@@ -256,15 +252,6 @@ def _train(
         out.with_suffix(".log.json").write_text(json.dumps(state["log"], indent=1))
     workers.barrier()  # nobody leaves the group while rank 0 still validates or writes
     return state
-
-
-def _global_mean(value: torch.Tensor, workers: distributed.Workers) -> float:
-    """The loss averaged over the processes (what one process on the whole batch would log)."""
-    if workers.world_size > 1:
-        value = value.clone()
-        torch.distributed.all_reduce(value)
-        value /= workers.world_size
-    return float(value.item())
 
 
 def read_resumable(out: Path, cfg: GeneratorConfig) -> dict[str, Any] | None:

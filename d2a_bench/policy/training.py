@@ -7,6 +7,10 @@ autoencoder frozen and the policy's copy of its encoder trained with the rest
 A checkpoint is written every ``checkpoint_every`` steps; calling it again
 with the same output resumes from the last one. Validation runs whole held-out
 episodes and reports mean absolute joint error [rad] and gripper accuracy.
+
+Under ``torchrun`` both stages are data-parallel (:mod:`d2a_bench.distributed`):
+every process draws the whole batch from the shared generator and trains on
+its slice, DDP averages the gradients, and rank 0 validates and writes.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ import torch
 import torch.nn.functional as F
 from tqdm import tqdm
 
+from d2a_bench import distributed
 from d2a_bench.config import DepthConfig
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.policy.configuration_policy import PolicyConfig, TrainConfig
@@ -42,16 +47,17 @@ def cosine_lr(step: int, total: int, base: float, warmup: int) -> float:
 def evaluate(model: MultimodalPolicy, data: EpisodeArrays, episodes: int | None = None) -> dict[str, float]:
     """Mean absolute joint error [rad] and gripper accuracy on whole episodes."""
     model.eval()
+    device = model.joint_mean.device
     errs, hits = [], []
     n = data.rgb.shape[0] if episodes is None else min(episodes, data.rgb.shape[0])
     with torch.no_grad():
         for e in range(n):
             rgb = torch.from_numpy(data.rgb[e : e + 1]).permute(0, 1, 4, 2, 3).float() / 255.0
             depth = torch.from_numpy(data.depth[e : e + 1].astype(np.float32))[:, :, None]
-            out = model(rgb, depth if model.config.uses_depth else None)
-            joints = model.joints(out)[0].numpy()
+            out = model(rgb.to(device), depth.to(device) if model.config.uses_depth else None)
+            joints = model.joints(out)[0].cpu().numpy()
             errs.append(np.abs(joints - data.joints[e]).mean(axis=0))
-            hits.append(((model.gripper_logit(out)[0] > 0).numpy() == (data.gripper[e] > 0.5)).mean())
+            hits.append(((model.gripper_logit(out)[0] > 0).cpu().numpy() == (data.gripper[e] > 0.5)).mean())
     model.train()
     per_joint = np.mean(errs, axis=0)
     return {
@@ -59,6 +65,23 @@ def evaluate(model: MultimodalPolicy, data: EpisodeArrays, episodes: int | None 
         "gripper_acc": float(np.mean(hits)),
         **{f"joint{k + 1}_mae_rad": float(v) for k, v in enumerate(per_joint)},
     }
+
+
+def policy_loss(
+    net: torch.nn.Module,
+    model: MultimodalPolicy,
+    batch: tuple[torch.Tensor, ...],
+    gripper_weight: float,
+) -> torch.Tensor:
+    """The policy stage's loss on a batch of clips (see :func:`d2a_bench.policy.data.sample_clips`).
+
+    ``net`` runs the forward pass (``model`` itself, or ``model`` in DDP); L1 on the
+    head's joint targets plus ``gripper_weight`` times BCE on the gripper command.
+    """
+    rgb, dep, joints, grip, t0 = batch
+    out = net(rgb, dep if model.config.uses_depth else None, t0)
+    loss = F.l1_loss(out[..., :GRIPPER], model.targets(joints))
+    return loss + gripper_weight * F.binary_cross_entropy_with_logits(model.gripper_logit(out), grip)
 
 
 def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:
@@ -78,8 +101,9 @@ def train_policy(
     policy: PolicyConfig | None = None,
     autoencoder_from: Path | None = None,
     progress: bool = True,
+    device: str = "auto",
 ) -> dict[str, Any]:
-    """Trains (or resumes training of) a policy checkpoint at ``out``.
+    """Trains (or resumes training of) a policy checkpoint at ``out``; data-parallel under ``torchrun``.
 
     Args:
         data_dir: A dataset from ``d2a-bench generate`` (training episodes).
@@ -90,11 +114,35 @@ def train_policy(
         train: Training settings.
         policy: Network settings (``variant`` overrides its variant).
         autoencoder_from: Reuse the autoencoder of this checkpoint and skip stage 1.
+        device: ``auto`` (this process's GPU if torch sees one, else the CPU), ``cpu`` or ``cuda``.
 
     Returns:
         The final log: settings, steps, wall time and validation figures.
     """
+    workers = distributed.start(device)
+    try:
+        return _train(
+            Path(data_dir), Path(out), variant, val_dir, train, policy, autoencoder_from, progress, workers
+        )
+    finally:
+        distributed.stop(workers)
+
+
+def _train(
+    data_dir: Path,
+    out: Path,
+    variant: str,
+    val_dir: Path | None,
+    train: TrainConfig | None,
+    policy: PolicyConfig | None,
+    autoencoder_from: Path | None,
+    progress: bool,
+    workers: distributed.Workers,
+) -> dict[str, Any]:
     train = train or TrainConfig()
+    # Uneven splits fail before any work.
+    mine_ae, mine = workers.share(train.ae_batch), workers.share(train.batch)
+    progress = progress and workers.is_main
     base_cfg = policy or PolicyConfig()
     cfg = PolicyConfig.from_dict({**base_cfg.to_dict(), "variant": variant})
     torch.set_num_threads(train.threads)
@@ -106,7 +154,7 @@ def train_policy(
     if set(val.seeds if val else ()) & set(data.seeds):
         raise InvalidArgumentError("the validation dataset shares seeds with the training dataset")
 
-    model = MultimodalPolicy(cfg)
+    model = MultimodalPolicy(cfg).to(workers.device)
     flat = data.joints.reshape(-1, 7)
     model.joint_mean.copy_(torch.from_numpy(flat.mean(axis=0)))
     model.joint_std.copy_(torch.from_numpy(flat.std(axis=0) + 1e-3))
@@ -135,6 +183,8 @@ def train_policy(
         model.init_encoder()
 
     def checkpoint(complete: bool = False) -> None:
+        if not workers.is_main:
+            return
         save_checkpoint(
             out,
             {
@@ -157,55 +207,56 @@ def train_policy(
     started = time.monotonic() - state["wall_s"]
     if state["stage"] == "autoencoder":
         model.autoencoder.requires_grad_(True)
+        ae_net = workers.wrap(model.autoencoder)
         bar = tqdm(total=train.ae_steps, initial=state["step"], desc="autoencoder", disable=not progress)
         frames = data.rgb.shape[0] * data.rgb.shape[1]
         while state["step"] < train.ae_steps:
-            pick = rng.integers(0, frames, train.ae_batch)
+            pick = rng.integers(0, frames, train.ae_batch)[mine_ae]
             e, i = pick // data.rgb.shape[1], pick % data.rgb.shape[1]
             rgb = torch.from_numpy(data.rgb[e, i]).permute(0, 3, 1, 2).float() / 255.0
             dep = torch.from_numpy(data.depth[e, i].astype(np.float32))[:, None].expand(-1, 3, -1, -1)
-            x = torch.cat([rgb, dep])
+            x = torch.cat([rgb, dep]).to(workers.device)
             for group in ae_opt.param_groups:
                 group["lr"] = cosine_lr(state["step"], train.ae_steps, train.ae_lr, train.warmup_steps)
-            loss = F.l1_loss(model.autoencoder(x), x)
+            loss = F.l1_loss(ae_net(x), x)
             ae_opt.zero_grad()
             loss.backward()
             ae_opt.step()
             state["step"] += 1
+            l1 = workers.mean(loss.detach())
             bar.update()
-            bar.set_postfix(l1=f"{loss.item():.4f}")
+            bar.set_postfix(l1=f"{l1:.4f}")
             if state["step"] % train.checkpoint_every == 0 or state["step"] == train.ae_steps:
                 state["wall_s"] = time.monotonic() - started
-                state["log"].append({"stage": "autoencoder", "step": state["step"], "l1": loss.item()})
+                state["log"].append({"stage": "autoencoder", "step": state["step"], "l1": l1})
                 checkpoint()
         bar.close()
-        state.update(stage="policy", step=0, autoencoder_l1=loss.item() if train.ae_steps else None)
+        state.update(stage="policy", step=0, autoencoder_l1=l1 if train.ae_steps else None)
         model.autoencoder.requires_grad_(False)
         model.init_encoder()
 
     bar = tqdm(total=train.steps, initial=state["step"], desc=f"policy {variant}", disable=not progress)
     running = None
+    net = workers.wrap(model)
     while state["step"] < train.steps:
-        rgb, dep, joints, grip, t0 = sample_clips(data, train.batch, train.clip_frames, rng)
-        if train.augment:
-            rgb, dep, joints, grip = augment_clip(rgb, dep, joints, grip, rng)
+        batch = sample_clips(data, train.batch, train.clip_frames, rng)
+        if train.augment:  # on the whole batch, so the generator advances alike in every process
+            batch = (*augment_clip(*batch[:4], rng), batch[4])
+        rgb, dep, joints, grip, t0 = (x[mine].to(workers.device) for x in batch)
         for group in opt.param_groups:
             group["lr"] = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
-        out_t = model(rgb, dep if cfg.uses_depth else None, t0)
-        loss = F.l1_loss(out_t[..., :GRIPPER], model.targets(joints))
-        loss = loss + train.gripper_weight * F.binary_cross_entropy_with_logits(
-            model.gripper_logit(out_t), grip
-        )
+        loss = policy_loss(net, model, (rgb, dep, joints, grip, t0), train.gripper_weight)
         opt.zero_grad()
         loss.backward()
         torch.nn.utils.clip_grad_norm_(params, 1.0)
         opt.step()
         state["step"] += 1
-        running = loss.item() if running is None else 0.98 * running + 0.02 * loss.item()
+        value = workers.mean(loss.detach())
+        running = value if running is None else 0.98 * running + 0.02 * value
         bar.update()
         bar.set_postfix(loss=f"{running:.4f}")
         last = state["step"] == train.steps
-        if val is not None and (state["step"] % train.val_every == 0 or last):
+        if val is not None and workers.is_main and (state["step"] % train.val_every == 0 or last):
             figures = evaluate(model, val, train.val_episodes)
             state["log"].append({"stage": "policy", "step": state["step"], "loss": running, **figures})
             bar.write(
@@ -218,7 +269,9 @@ def train_policy(
     bar.close()
     state["wall_s"] = time.monotonic() - started
     checkpoint(complete=True)
-    (out.with_suffix(".log.json")).write_text(json.dumps(state["log"], indent=1))
+    if workers.is_main:
+        (out.with_suffix(".log.json")).write_text(json.dumps(state["log"], indent=1))
+    workers.barrier()  # nobody leaves the group while rank 0 still validates or writes
     return state
 
 
