@@ -86,6 +86,14 @@ def test_unknown_executor_and_local_address_are_refused():
         make_executor("local", address="head:6379")
 
 
+def test_gpu_generation_needs_ray(tmp_path):
+    """--generation-gpus on the local pool is refused rather than ignored."""
+    with pytest.raises(InvalidArgumentError, match="--generation-gpus needs --executor ray"):
+        evaluate("first-frame", tmp_path / "r", env_id=ENV, episodes=1, seed=CASE_SEED, generation_gpus=1.0)
+    with pytest.raises(InvalidArgumentError, match=">= 0"):
+        evaluate("first-frame", tmp_path / "s", env_id=ENV, episodes=1, seed=CASE_SEED, generation_gpus=-1.0)
+
+
 def test_ray_without_the_extra_names_it(monkeypatch, tmp_path, capsys):
     """--executor ray without Ray installed says which extra to install, and records no episode."""
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray now raises ImportError
@@ -195,6 +203,11 @@ def bounded():
     yield
     signal.alarm(0)
     signal.signal(signal.SIGALRM, previous)
+
+
+def test_a_real_ray_head_passes_the_probe(local_ray):
+    """The probe that refuses dead and foreign addresses accepts a live Ray head (its GCS)."""
+    check_answers(local_ray.get_runtime_context().gcs_address, timeout_s=5)
 
 
 def test_ray_writes_the_same_dataset_bytes_as_the_local_pool(local_ray, bounded, small_dataset, tmp_path):

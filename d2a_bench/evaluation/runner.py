@@ -204,6 +204,8 @@ def evaluate(
     check_count("--seed", seed, minimum=0)
     check_count("--workers", workers)
     check_count("--shard-size", shard_size)
+    if not generation_gpus >= 0:
+        raise InvalidArgumentError(f"--generation-gpus must be >= 0, got {generation_gpus!r}")
     options = dict(method_options or {})
     probe = make_method(method, **options)  # fails fast on an unknown method or bad options
     if policy is not None and policy == "rgbd" and not probe.outputs_depth:
@@ -250,7 +252,9 @@ def evaluate(
 
     with owned(executor, workers) as runner:
         stages: tuple[Stage, ...] = (Stage("score", _score_stage),)
-        if runner.name != "local" and probe_cacheable:
+        if generation_gpus and not runner.places_by_resources:
+            raise InvalidArgumentError(f"--generation-gpus needs --executor ray (not {runner.name})")
+        if runner.places_by_resources and probe_cacheable:
             stages = (Stage("generate", _generate_stage, gpus=generation_gpus), *stages)
         job = Job(env_id, args, stages, torch_threads=TORCH_THREADS, desc=f"evaluate {method}")
         for _, records in runner.execute(
@@ -258,8 +262,8 @@ def evaluate(
         ):
             done.update((r["index"], r) for r in records)
         ran = runner.describe()
-    remove_stale_temporaries(out / SHARDS_DIR)
-    remove_stale_temporaries(out / VIDEO_CACHE)
+    for folder in (out, out / SHARDS_DIR, out / VIDEO_CACHE, out / "side_by_side"):
+        remove_stale_temporaries(folder)  # what killed writers left; every writer has finished
     wall_s = time.perf_counter() - started
     cases = [done[i] for i in range(episodes)]
     results_doc = summarise(

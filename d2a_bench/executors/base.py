@@ -63,6 +63,9 @@ class Executor(ABC):
     """Runs the shards of a job somewhere and hands back each shard's result."""
 
     name: str = "executor"
+    places_by_resources: bool = False
+    """Whether a stage's ``cpus``/``gpus`` decide where its tasks run (Ray), so that a job
+    gains from splitting GPU work and CPU work into stages of their own."""
 
     @abstractmethod
     def run(self, job: Job, shards: Sequence[Shard]) -> Iterator[tuple[Shard, Any]]:

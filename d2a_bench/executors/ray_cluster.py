@@ -96,6 +96,7 @@ class RayExecutor(Executor):
     """
 
     name = "ray"
+    places_by_resources = True
 
     def __init__(
         self,
