@@ -153,9 +153,8 @@ def _report_task_cost(
 ) -> None:
     """Prints the cost per task and what it is as a share of a shard's work, by shard size."""
     print(f"\nCost of one Ray task (no work in it; {tasks} tasks on a warm instance):")
-    print(
-        "| workers | per task [ms] | s per episode (local pool) | " + " | ".join(f"size {s}" for s in sizes)
-    )
+    columns = " | ".join(f"size {s}" for s in sizes)
+    print(f"| workers | per task [ms] | s per episode (local pool) | {columns} |")
     print("|---|---|---|" + "---|" * len(sizes))
     for workers in workers_list:
         if workers not in episode_s:

@@ -14,6 +14,28 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 GRADIENT_BATCH = 4
 
 
+def torchrun(*args: str) -> None:
+    """Runs this script with ``args`` in two gloo processes under torch's launcher; fails on an error."""
+    import subprocess
+
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "torch.distributed.run",
+            "--standalone",
+            "--nproc-per-node",
+            "2",
+            __file__,
+            *args,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+
+
 def policy_gradients(data: Path, out: Path) -> None:
     """One backward pass of the policy stage on a fixed batch; rank 0 saves every gradient."""
     import numpy as np

@@ -238,31 +238,12 @@ def test_torchrun_data_parallel_steps_are_the_single_process_steps(small_dataset
     Without DDP's gradient averaging each process would train on its half alone, and the weights
     would differ by ~1e-3 after three steps; the tolerance is far below that.
     """
-    import subprocess
-    import sys
+    from ddp_train import torchrun
 
     single = tmp_path / "single.pt"
     train_generator(small_dataset, single, small_config(), DDP_TRAIN, progress=False, device="cpu")
     parallel = tmp_path / "ddp.pt"
-    script = Path(__file__).with_name("ddp_train.py")
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "torch.distributed.run",
-            "--standalone",
-            "--nproc-per-node",
-            "2",
-            str(script),
-            "generator",
-            str(small_dataset),
-            str(parallel),
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert done.returncode == 0, done.stderr[-3000:]
+    torchrun("generator", str(small_dataset), str(parallel))
     a = torch.load(single, weights_only=False)
     b = torch.load(parallel, weights_only=False)
     assert a["state"]["step"] == b["state"]["step"] == 3

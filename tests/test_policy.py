@@ -141,38 +141,13 @@ def test_bad_checkpoints_are_named(tmp_path, tiny_checkpoint):
         load_policy(other)
 
 
-def _torchrun(*args: str) -> None:
-    """Runs tests/ddp_train.py with two gloo processes."""
-    import subprocess
-    import sys
-    from pathlib import Path
-
-    script = Path(__file__).with_name("ddp_train.py")
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "torch.distributed.run",
-            "--standalone",
-            "--nproc-per-node",
-            "2",
-            str(script),
-            *args,
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert done.returncode == 0, done.stderr[-3000:]
-
-
 def test_torchrun_gradients_are_the_single_process_gradients(small_dataset, tmp_path):
     """Two gloo processes, each with half of a batch, get the gradients of one process on all of it."""
-    from ddp_train import policy_gradients
+    from ddp_train import policy_gradients, torchrun
 
     single, parallel = tmp_path / "single.pt", tmp_path / "ddp.pt"
     policy_gradients(small_dataset, single)
-    _torchrun("policy-gradients", str(small_dataset), str(parallel))
+    torchrun("policy-gradients", str(small_dataset), str(parallel))
     a, b = torch.load(single), torch.load(parallel)
     assert a.keys() == b.keys() and len(a) > 20
     for name, grad in a.items():
@@ -187,9 +162,11 @@ def test_torchrun_training_ends_where_one_process_ends(small_dataset, tmp_path):
     steps). Bias vectors are left out: key biases and biases before a per-channel GroupNorm
     have a zero gradient in exact arithmetic, and Adam turns its float noise into +-lr steps.
     """
+    from ddp_train import torchrun
+
     single, parallel = tmp_path / "single.pt", tmp_path / "ddp.pt"
     train_policy(small_dataset, single, "rgbd", None, QUICK, TINY, progress=False, device="cpu")
-    _torchrun("policy", str(small_dataset), str(parallel))
+    torchrun("policy", str(small_dataset), str(parallel))
     a = torch.load(single, weights_only=False)
     b = torch.load(parallel, weights_only=False)
     assert a["state"]["step"] == b["state"]["step"] == QUICK.steps
