@@ -21,7 +21,7 @@ def _generate(args: argparse.Namespace) -> int:
         Path(args.out),
         args.workers or 1,
         executor=_executor_factory(args),
-        shard_size=_shard_size(args),
+        shard_size=args.shard_size,
     )
     print(
         f"{args.out}: {manifest['n_episodes']} episodes, {manifest['n_success']} successful "
@@ -178,7 +178,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         workers=args.workers or 1,
         force=args.force,
         executor=_executor_factory(args),
-        shard_size=_shard_size(args),
+        shard_size=args.shard_size,
         generation_gpus=args.generation_gpus,
     )
     print((Path(args.out) / "results.md").read_text())
@@ -234,15 +234,10 @@ def _executor_factory(args: argparse.Namespace) -> Callable[[], Any]:
     return factory
 
 
-def _shard_size(args: argparse.Namespace) -> int:
-    from d2a_bench.executors import DEFAULT_SHARD_SIZE
-
-    return int(args.shard_size if args.shard_size is not None else DEFAULT_SHARD_SIZE[args.executor])
-
-
 def _add_executor_arguments(p: argparse.ArgumentParser) -> None:
     """Where the work runs: ``--executor local|ray`` and its settings (see ``d2a_bench.executors``)."""
-    from d2a_bench.executors import DEFAULT_SHARD_SIZE, EXECUTORS
+    from d2a_bench.executors import EXECUTORS
+    from d2a_bench.executors.ray_cluster import MAX_DEFAULT_SHARD
 
     p.add_argument(
         "--workers",
@@ -265,7 +260,7 @@ def _add_executor_arguments(p: argparse.ArgumentParser) -> None:
         "--shard-size",
         type=int,
         help="episodes a task: what a lost worker costs and a re-run redoes "
-        f"(default {DEFAULT_SHARD_SIZE['local']} local, {DEFAULT_SHARD_SIZE['ray']} ray)",
+        f"(default: 1 local; on ray about 4 shards a worker, at most {MAX_DEFAULT_SHARD})",
     )
     p.add_argument(
         "--connect-timeout",

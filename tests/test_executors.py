@@ -205,6 +205,14 @@ def bounded():
     signal.signal(signal.SIGALRM, previous)
 
 
+def test_default_shards_share_the_work_out(local_ray):
+    """Ray gets about four shards a worker (at most 10 items each); the local pool one item a task."""
+    executor = make_executor("ray", 2)
+    assert [executor.default_shard_size(n) for n in (1, 10, 100, 10_000)] == [1, 2, 10, 10]
+    assert make_executor("ray").default_shard_size(16) == 2  # no cap: the cluster's 2 CPUs
+    assert make_executor("local", 2).default_shard_size(10_000) == 1
+
+
 def test_a_real_ray_head_passes_the_probe(local_ray):
     """The probe that refuses dead and foreign addresses accepts a live Ray head (its GCS)."""
     check_answers(local_ray.get_runtime_context().gcs_address, timeout_s=5)

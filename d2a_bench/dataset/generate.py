@@ -84,7 +84,7 @@ def generate_dataset(
     progress: bool = True,
     *,
     executor: ExecutorLike = None,
-    shard_size: int = 1,
+    shard_size: int | None = None,
 ) -> dict[str, Any]:
     """Generates episodes ``0 .. episodes-1`` (seeds ``seed + i``) into ``out``.
 
@@ -92,7 +92,8 @@ def generate_dataset(
         workers: Local worker processes (when no ``executor`` is given).
         executor: Where the shards run: an executor, a factory of one, or None for a local
             pool of ``workers`` (see :data:`d2a_bench.executors.ExecutorLike`).
-        shard_size: Episodes a task.
+        shard_size: Episodes a task (None: the executor's default, see
+            :meth:`d2a_bench.executors.Executor.default_shard_size`).
 
     Returns:
         The dataset manifest (see :mod:`d2a_bench.dataset.layout`).
@@ -105,12 +106,13 @@ def generate_dataset(
     check_count("--episodes", episodes)
     check_count("--seed", seed, minimum=0)
     check_count("--workers", workers)
-    check_count("--shard-size", shard_size)
+    if shard_size is not None:
+        check_count("--shard-size", shard_size)
     config = get_env_config(env_id)
     out = Path(out)
     prepare_root(out, config, seed)
     summaries = _existing(out)
-    shards = plan_shards((i for i in range(episodes) if i not in summaries), shard_size)
+    todo = [i for i in range(episodes) if i not in summaries]
     job = Job(
         env_id,
         {"root": str(out), "base_seed": seed},
@@ -118,6 +120,7 @@ def generate_dataset(
         desc=f"generate {env_id}",
     )
     with owned(executor, workers) as runner:
+        shards = plan_shards(todo, shard_size or runner.default_shard_size(len(todo)))
         for _, done in runner.execute(job, shards, total=episodes, progress=progress):
             summaries.update((s.index, s) for s in done)
     # Every writer has finished: what a killed one left can go.

@@ -185,7 +185,7 @@ def evaluate(
     replay_config: ReplayConfig = DEFAULT_REPLAY,
     progress: bool = True,
     executor: ExecutorLike = None,
-    shard_size: int = 1,
+    shard_size: int | None = None,
     generation_gpus: float = 0.0,
 ) -> dict[str, Any]:
     """Evaluates ``method`` on cases ``0 .. episodes-1`` (seeds ``seed + i``) and writes ``out``.
@@ -194,7 +194,8 @@ def evaluate(
         workers: Local worker processes (when no ``executor`` is given).
         executor: Where the shards run: an executor, a factory of one, or None for a local
             pool of ``workers`` (see :data:`d2a_bench.executors.ExecutorLike`).
-        shard_size: Cases a task.
+        shard_size: Cases a task (None: the executor's default, see
+            :meth:`d2a_bench.executors.Executor.default_shard_size`).
         generation_gpus: GPUs each generation task asks Ray for (the local pool ignores it).
 
     Returns:
@@ -203,7 +204,8 @@ def evaluate(
     check_count("--episodes", episodes)
     check_count("--seed", seed, minimum=0)
     check_count("--workers", workers)
-    check_count("--shard-size", shard_size)
+    if shard_size is not None:
+        check_count("--shard-size", shard_size)
     if not generation_gpus >= 0:
         raise InvalidArgumentError(f"--generation-gpus must be >= 0, got {generation_gpus!r}")
     options = dict(method_options or {})
@@ -229,7 +231,7 @@ def evaluate(
     out = Path(out)
     claim(out, IDENTITY_FILE, {"schema": SCHEMA, **config}, "evaluation")
     done = _finished(out)
-    shards = plan_shards((i for i in range(episodes) if i not in done), shard_size)
+    todo = [i for i in range(episodes) if i not in done]
     started = time.perf_counter()
     args = {
         "root": str(out),
@@ -257,6 +259,8 @@ def evaluate(
         if runner.places_by_resources and probe_cacheable:
             stages = (Stage("generate", _generate_stage, gpus=generation_gpus), *stages)
         job = Job(env_id, args, stages, torch_threads=TORCH_THREADS, desc=f"evaluate {method}")
+        size = shard_size or runner.default_shard_size(len(todo))
+        shards = plan_shards(todo, size)
         for _, records in runner.execute(
             job, shards, total=episodes, progress=progress, postfix=postfix, unit="case"
         ):
@@ -273,7 +277,7 @@ def evaluate(
         workers=ran.pop("workers", None),
         versions=versions(),
         executor=ran,
-        shard_size=shard_size,
+        shard_size=size,
     )
     write_outputs(out, results_doc)
     return results_doc

@@ -20,10 +20,6 @@ from d2a_bench.executors.worker import worker_state
 
 EXECUTORS = ("local", "ray")
 
-DEFAULT_SHARD_SIZE = {"local": 1, "ray": 10}
-"""Episodes a task by default: 1 locally (resume and progress per episode), 10 on Ray
-(see ``benchmarks/bench_executors.py`` for what a shard's overhead costs)."""
-
 
 def make_executor(
     name: str = "local",
@@ -72,7 +68,6 @@ def owned(executor: ExecutorLike, workers: int) -> Iterator[Executor]:
 
 
 __all__ = [
-    "DEFAULT_SHARD_SIZE",
     "EXECUTORS",
     "Executor",
     "ExecutorLike",

@@ -71,6 +71,10 @@ class Executor(ABC):
     def run(self, job: Job, shards: Sequence[Shard]) -> Iterator[tuple[Shard, Any]]:
         """Yields ``(shard, result of its last stage)`` as shards finish, in any order."""
 
+    def default_shard_size(self, todo: int) -> int:
+        """The shard size when none is asked for, for ``todo`` items still to do."""
+        return 1
+
     def describe(self) -> dict[str, Any]:
         """How this executor ran a job, for the record (``results.json``'s ``timing``)."""
         return {"executor": self.name}

@@ -25,6 +25,9 @@ from d2a_bench.executors.worker import run_stage
 DEFAULT_CONNECT_TIMEOUT_S = 15.0
 """How long to wait for a Ray head to answer before giving up [s]."""
 
+MAX_DEFAULT_SHARD = 10
+"""The largest shard picked by default (a re-run after a lost node redoes at most this many)."""
+
 _HTTP2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes([0, 0, 0, 4, 0, 0, 0, 0, 0])
 """A gRPC client's first bytes (the HTTP/2 preface and an empty SETTINGS frame)."""
 
@@ -135,6 +138,11 @@ class RayExecutor(Executor):
                 f"Ray could not start or connect to {address or 'a local instance'}: {exc}"
             ) from exc
         self._owns = True
+
+    def default_shard_size(self, todo: int) -> int:
+        """About four shards a worker, at most :data:`MAX_DEFAULT_SHARD` items: few tasks, no idle tail."""
+        slots = self.workers or max(1, int(self._ray.cluster_resources().get("CPU", 1)))
+        return max(1, min(MAX_DEFAULT_SHARD, -(-todo // (4 * slots))))
 
     def describe(self) -> dict[str, Any]:
         return {"executor": self.name, "workers": self.workers, "address": self.address}
