@@ -260,7 +260,7 @@ def _add_executor_arguments(p: argparse.ArgumentParser) -> None:
         "--shard-size",
         type=int,
         help="episodes a task: what a lost worker costs and a re-run redoes "
-        f"(default: 1 local; on ray about 4 shards a worker, at most {MAX_DEFAULT_SHARD})",
+        f"(default: 1 local; on ray about 8 shards a worker, at most {MAX_DEFAULT_SHARD})",
     )
     p.add_argument(
         "--connect-timeout",

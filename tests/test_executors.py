@@ -206,10 +206,10 @@ def bounded():
 
 
 def test_default_shards_share_the_work_out(local_ray):
-    """Ray gets about four shards a worker (at most 10 items each); the local pool one item a task."""
+    """Ray gets about eight shards a worker (at most 10 items each); the local pool one item a task."""
     executor = make_executor("ray", 2)
-    assert [executor.default_shard_size(n) for n in (1, 10, 100, 10_000)] == [1, 2, 10, 10]
-    assert make_executor("ray").default_shard_size(16) == 2  # no cap: the cluster's 2 CPUs
+    assert [executor.default_shard_size(n) for n in (1, 10, 100, 10_000)] == [1, 1, 7, 10]
+    assert make_executor("ray").default_shard_size(40) == 3  # no cap: the cluster's 2 CPUs
     assert make_executor("local", 2).default_shard_size(10_000) == 1
 
 
@@ -242,7 +242,10 @@ def test_gpu_tasks_on_a_cluster_without_gpus_are_refused(local_ray, bounded, tmp
 
 
 def test_ray_scores_to_the_same_results_as_the_local_pool(local_ray, bounded, tmp_path):
-    """Same results.json (less its timing fields), videos and pictures from Ray and from local workers."""
+    """Same results.json (less its timing fields), videos and pictures from Ray and from local workers.
+
+    Ray runs generation and scoring as separate tasks here (as with --generation-gpus).
+    """
     local, remote = tmp_path / "local", tmp_path / "ray"
     a = evaluate("oracle", local, env_id=ENV, episodes=3, seed=CASE_SEED, workers=2, progress=False)
     b = evaluate(
@@ -253,6 +256,7 @@ def test_ray_scores_to_the_same_results_as_the_local_pool(local_ray, bounded, tm
         seed=CASE_SEED,
         executor=make_executor("ray", 2),
         shard_size=2,
+        separate_generation=True,
         progress=False,
     )
     assert b["timing"]["executor"] == "ray" and a["timing"]["executor"] == "local"

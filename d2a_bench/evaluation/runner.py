@@ -8,11 +8,11 @@ held and a re-run does only those. Generated videos are cached under
 ``DIR/videos/`` by a hash of (method, method config, case), so a re-run with
 another policy or replay setting does not regenerate them (``--force`` does).
 
-On Ray, a cacheable method's generation is a task of its own (stage
-``generate``, which may hold GPUs) and scoring another (stage ``score``, on
-CPUs), which reads the videos back from the cache; locally both run in the
-same task. Either way every video is scored as read back from the cache, so
-the records are the same.
+On Ray with ``--generation-gpus``, a cacheable method's generation is a task
+of its own (stage ``generate``, holding GPUs) and scoring another (stage
+``score``, on CPUs), which reads the videos back from the cache; otherwise both
+run in the same task. Either way every video is scored as read back from the
+cache, so the records are the same.
 """
 
 from __future__ import annotations
@@ -187,6 +187,7 @@ def evaluate(
     executor: ExecutorLike = None,
     shard_size: int | None = None,
     generation_gpus: float = 0.0,
+    separate_generation: bool | None = None,
 ) -> dict[str, Any]:
     """Evaluates ``method`` on cases ``0 .. episodes-1`` (seeds ``seed + i``) and writes ``out``.
 
@@ -196,7 +197,11 @@ def evaluate(
             pool of ``workers`` (see :data:`d2a_bench.executors.ExecutorLike`).
         shard_size: Cases a task (None: the executor's default, see
             :meth:`d2a_bench.executors.Executor.default_shard_size`).
-        generation_gpus: GPUs each generation task asks Ray for (the local pool ignores it).
+        generation_gpus: GPUs each generation task asks Ray for (Ray only).
+        separate_generation: Run a cacheable method's generation as tasks of their own, apart
+            from scoring (Ray only; default: when ``generation_gpus`` asks for GPUs). The
+            scoring task then sets the case up again (~0.5 s a case here), which is why it
+            is not done for CPU-only runs.
 
     Returns:
         The content of ``out/results.json``.
@@ -254,9 +259,10 @@ def evaluate(
 
     with owned(executor, workers) as runner:
         stages: tuple[Stage, ...] = (Stage("score", _score_stage),)
-        if generation_gpus and not runner.places_by_resources:
+        split = bool(generation_gpus) if separate_generation is None else separate_generation
+        if split and not runner.places_by_resources:
             raise InvalidArgumentError(f"--generation-gpus needs --executor ray (not {runner.name})")
-        if runner.places_by_resources and probe_cacheable:
+        if split and probe_cacheable:
             stages = (Stage("generate", _generate_stage, gpus=generation_gpus), *stages)
         job = Job(env_id, args, stages, torch_threads=TORCH_THREADS, desc=f"evaluate {method}")
         size = shard_size or runner.default_shard_size(len(todo))

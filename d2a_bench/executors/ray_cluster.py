@@ -140,9 +140,9 @@ class RayExecutor(Executor):
         self._owns = True
 
     def default_shard_size(self, todo: int) -> int:
-        """About four shards a worker, at most :data:`MAX_DEFAULT_SHARD` items: few tasks, no idle tail."""
+        """About eight shards a worker, at most :data:`MAX_DEFAULT_SHARD` items: a short idle tail."""
         slots = self.workers or max(1, int(self._ray.cluster_resources().get("CPU", 1)))
-        return max(1, min(MAX_DEFAULT_SHARD, -(-todo // (4 * slots))))
+        return max(1, min(MAX_DEFAULT_SHARD, -(-todo // (8 * slots))))
 
     def describe(self) -> dict[str, Any]:
         return {"executor": self.name, "workers": self.workers, "address": self.address}
