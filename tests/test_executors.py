@@ -176,12 +176,16 @@ def plugin_dir(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def local_ray(plugin_dir):
-    """A private Ray instance on this machine (2 CPUs, loopback only), shut down after the module."""
+    """A private Ray instance on this machine (2 CPUs, loopback only), shut down after the module.
+
+    It declares one GPU: Ray schedules by declared resources, so GPU-requesting tasks run here.
+    """
     ray = pytest.importorskip("ray")
     sys.path.insert(0, str(plugin_dir))
     path = os.pathsep.join([str(plugin_dir), os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)
     ray.init(
         num_cpus=2,
+        num_gpus=1,
         include_dashboard=False,
         log_to_driver=False,
         runtime_env={"env_vars": {"PYTHONPATH": path}},
@@ -226,9 +230,9 @@ def test_ray_writes_the_same_dataset_bytes_as_the_local_pool(local_ray, bounded,
     assert _tree(out) == _tree(small_dataset)
 
 
-def test_gpu_tasks_on_a_cluster_without_gpus_are_refused(local_ray, bounded, tmp_path):
-    """Asking each generation task for a GPU the cluster does not have fails at once, not never."""
-    with pytest.raises(ExecutorError, match=r"asks for 1 GPU\(s\), but the Ray cluster has 0"):
+def test_gpu_tasks_the_cluster_cannot_hold_are_refused(local_ray, bounded, tmp_path):
+    """Asking each generation task for more GPUs than the cluster has fails at once, not never."""
+    with pytest.raises(ExecutorError, match=r"asks for 2 GPU\(s\), but the Ray cluster has 1"):
         evaluate(
             "first-frame",
             tmp_path / "run",
@@ -236,7 +240,7 @@ def test_gpu_tasks_on_a_cluster_without_gpus_are_refused(local_ray, bounded, tmp
             episodes=1,
             seed=CASE_SEED,
             executor=make_executor("ray", 2),
-            generation_gpus=1.0,
+            generation_gpus=2.0,
             progress=False,
         )
 
@@ -244,7 +248,8 @@ def test_gpu_tasks_on_a_cluster_without_gpus_are_refused(local_ray, bounded, tmp
 def test_ray_scores_to_the_same_results_as_the_local_pool(local_ray, bounded, tmp_path):
     """Same results.json (less its timing fields), videos and pictures from Ray and from local workers.
 
-    Ray runs generation and scoring as separate tasks here (as with --generation-gpus).
+    On Ray, generation runs as tasks holding half a GPU each (the instance's logical GPU),
+    scoring as CPU tasks reading the videos back: the path a GPU cluster takes.
     """
     local, remote = tmp_path / "local", tmp_path / "ray"
     a = evaluate("oracle", local, env_id=ENV, episodes=3, seed=CASE_SEED, workers=2, progress=False)
@@ -256,7 +261,7 @@ def test_ray_scores_to_the_same_results_as_the_local_pool(local_ray, bounded, tm
         seed=CASE_SEED,
         executor=make_executor("ray", 2),
         shard_size=2,
-        separate_generation=True,
+        generation_gpus=0.5,
         progress=False,
     )
     assert b["timing"]["executor"] == "ray" and a["timing"]["executor"] == "local"

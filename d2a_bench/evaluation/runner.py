@@ -187,7 +187,6 @@ def evaluate(
     executor: ExecutorLike = None,
     shard_size: int | None = None,
     generation_gpus: float = 0.0,
-    separate_generation: bool | None = None,
 ) -> dict[str, Any]:
     """Evaluates ``method`` on cases ``0 .. episodes-1`` (seeds ``seed + i``) and writes ``out``.
 
@@ -197,11 +196,10 @@ def evaluate(
             pool of ``workers`` (see :data:`d2a_bench.executors.ExecutorLike`).
         shard_size: Cases a task (None: the executor's default, see
             :meth:`d2a_bench.executors.Executor.default_shard_size`).
-        generation_gpus: GPUs each generation task asks Ray for (Ray only).
-        separate_generation: Run a cacheable method's generation as tasks of their own, apart
-            from scoring (Ray only; default: when ``generation_gpus`` asks for GPUs). The
-            scoring task then sets the case up again (~0.5 s a case here), which is why it
-            is not done for CPU-only runs.
+        generation_gpus: GPUs each generation task asks Ray for (Ray only). With GPUs, a
+            cacheable method's generation runs as tasks of their own, apart from scoring, and
+            the scoring task sets the case up again (~0.5 s a case here); without, one task
+            does both.
 
     Returns:
         The content of ``out/results.json``.
@@ -259,10 +257,9 @@ def evaluate(
 
     with owned(executor, workers) as runner:
         stages: tuple[Stage, ...] = (Stage("score", _score_stage),)
-        split = bool(generation_gpus) if separate_generation is None else separate_generation
-        if split and not runner.places_by_resources:
+        if generation_gpus and not runner.places_by_resources:
             raise InvalidArgumentError(f"--generation-gpus needs --executor ray (not {runner.name})")
-        if split and probe_cacheable:
+        if generation_gpus and probe_cacheable:
             stages = (Stage("generate", _generate_stage, gpus=generation_gpus), *stages)
         job = Job(env_id, args, stages, torch_threads=TORCH_THREADS, desc=f"evaluate {method}")
         size = shard_size or runner.default_shard_size(len(todo))
