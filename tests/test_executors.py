@@ -186,6 +186,7 @@ def local_ray(plugin_dir):
     ray.init(
         num_cpus=2,
         num_gpus=1,
+        object_store_memory=256 * 2**20,  # small: CI machines may have a small /dev/shm
         include_dashboard=False,
         log_to_driver=False,
         runtime_env={"env_vars": {"PYTHONPATH": path}},
