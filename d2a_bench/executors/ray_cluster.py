@@ -115,7 +115,6 @@ class RayExecutor(Executor):
         self.address = address
         self.max_retries = max_retries
         self._owns = False
-        self._task: Any = None
         if not ray.is_initialized():
             self._connect(workers, address, connect_timeout_s)
         self._task = ray.remote(_ray_stage)
@@ -134,8 +133,14 @@ class RayExecutor(Executor):
         try:
             ray.init(**options)
         except (ConnectionError, RuntimeError, ValueError) as exc:
+            hint = (
+                ""
+                if address is None
+                else f"; check that the head runs Ray {ray.__version__} and, if it uses token "
+                "authentication, that RAY_AUTH_TOKEN or ~/.ray/auth_token holds its token here"
+            )
             raise ExecutorError(
-                f"Ray could not start or connect to {address or 'a local instance'}: {exc}"
+                f"Ray could not start or connect to {address or 'a local instance'}: {exc}{hint}"
             ) from exc
         self._owns = True
 
