@@ -43,11 +43,11 @@ def run(argv: list[str]) -> None:
 
 
 def _val_joint_mae(checkpoint: Path) -> float | None:
-    import torch
+    from d2a_bench.checkpoint_io import load_checkpoint
 
     if not checkpoint.is_file():
         return None
-    state = torch.load(checkpoint, map_location="cpu", weights_only=False)["state"]
+    state = load_checkpoint(checkpoint)["state"]
     vals = [e["val_policy_joint_mae_rad"] for e in state["log"] if "val_policy_joint_mae_rad" in e]
     return vals[-1] if vals else None
 

@@ -41,3 +41,7 @@ class ExecutorError(D2AError, RuntimeError):
 
 class MissingExtraError(D2AError, ImportError):
     """A feature needs an optional extra that is not installed; the message names it."""
+
+
+class CheckpointError(D2AError):
+    """A checkpoint is missing, unreadable, unsafe to load, or from another version."""

@@ -244,8 +244,8 @@ def test_torchrun_data_parallel_steps_are_the_single_process_steps(small_dataset
     train_generator(small_dataset, single, small_config(), DDP_TRAIN, progress=False, device="cpu")
     parallel = tmp_path / "ddp.pt"
     torchrun("generator", str(small_dataset), str(parallel))
-    a = torch.load(single, weights_only=False)
-    b = torch.load(parallel, weights_only=False)
+    a = torch.load(single, weights_only=True)
+    b = torch.load(parallel, weights_only=True)
     assert a["state"]["step"] == b["state"]["step"] == 3
     for name, weight in a["model"].items():
         assert torch.allclose(weight, b["model"][name], atol=1e-6), name

@@ -89,7 +89,7 @@ def tiny_checkpoint(small_dataset, tmp_path_factory):
 
 def test_training_resumes_from_its_checkpoint(small_dataset, tiny_checkpoint, tmp_path):
     """A finished run is left alone; an interrupted one resumes at its step; more steps extend it."""
-    ckpt = torch.load(tiny_checkpoint, weights_only=False)
+    ckpt = torch.load(tiny_checkpoint, weights_only=True)
     assert ckpt["state"]["complete"] and ckpt["state"]["step"] == 3
     out = tmp_path / "resume.pt"
     out.write_bytes(tiny_checkpoint.read_bytes())
@@ -99,7 +99,7 @@ def test_training_resumes_from_its_checkpoint(small_dataset, tiny_checkpoint, tm
     longer = dataclasses.replace(QUICK, steps=5)
     state = train_policy(small_dataset, out, "rgbd", None, longer, TINY, progress=False)
     assert state["step"] == 5
-    assert torch.load(out, weights_only=False)["state"]["complete"]
+    assert torch.load(out, weights_only=True)["state"]["complete"]
 
 
 def test_predict_checks_its_inputs(tiny_checkpoint):
@@ -134,7 +134,7 @@ def test_bad_checkpoints_are_named(tmp_path, tiny_checkpoint):
     torch.save({"schema": "something/else"}, other)
     with pytest.raises(CheckpointError, match="not a d2a-bench policy"):
         load_policy(other)
-    ckpt = torch.load(tiny_checkpoint, weights_only=False)
+    ckpt = torch.load(tiny_checkpoint, weights_only=True)
     ckpt["policy_config"] = {**ckpt["policy_config"], "dim": 32}
     torch.save(ckpt, other)
     with pytest.raises(CheckpointError, match="does not match"):
@@ -167,8 +167,8 @@ def test_torchrun_training_ends_where_one_process_ends(small_dataset, tmp_path):
     single, parallel = tmp_path / "single.pt", tmp_path / "ddp.pt"
     train_policy(small_dataset, single, "rgbd", None, QUICK, TINY, progress=False, device="cpu")
     torchrun("policy", str(small_dataset), str(parallel))
-    a = torch.load(single, weights_only=False)
-    b = torch.load(parallel, weights_only=False)
+    a = torch.load(single, weights_only=True)
+    b = torch.load(parallel, weights_only=True)
     assert a["state"]["step"] == b["state"]["step"] == QUICK.steps
     assert a["state"]["stage"] == b["state"]["stage"] == "policy"
     matrices = [n for n, w in a["model"].items() if w.dim() >= 2 and w.is_floating_point()]

@@ -108,7 +108,7 @@ class Dinov2Encoder:
             self._forward = lambda x: model(pixel_values=x).last_hidden_state[:, 1:]
         elif (folder / "hubconf.py").is_file():
             model = torch.hub.load(str(folder), "dinov2_vitl14", source="local", pretrained=False)
-            state = torch.load(folder / "dinov2_vitl14_pretrain.pth", map_location="cpu")
+            state = torch.load(folder / "dinov2_vitl14_pretrain.pth", map_location="cpu", weights_only=True)
             model.load_state_dict(state)
             self._forward = lambda x: model.forward_features(x)["x_norm_patchtokens"]
         else:

@@ -17,12 +17,13 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.generator.configuration_generator import GeneratorTrainConfig
 from d2a_bench.generator.data import VideoSet, dilate
 from d2a_bench.policy.configuration_policy import AutoencoderConfig
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
-from d2a_bench.policy.training import cosine_lr, save_checkpoint
+from d2a_bench.policy.training import cosine_lr
 
 AUTOENCODER_SCHEMA = "d2a-bench/autoencoder/1"
 
@@ -53,11 +54,8 @@ def load_autoencoder(
 
     if not path.is_file():
         raise InvalidArgumentError(f"no autoencoder checkpoint at {path}")
-    try:
-        ckpt = torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as exc:  # torch raises several unrelated types for a corrupt file
-        raise InvalidArgumentError(f"{path} is not a readable checkpoint ({exc})") from exc
-    schema = ckpt.get("schema") if isinstance(ckpt, dict) else None
+    ckpt = load_checkpoint(path)
+    schema = ckpt.get("schema")
     if schema == AUTOENCODER_SCHEMA:
         cfg, weights, state = ckpt["autoencoder_config"], ckpt["model"], ckpt["state"]
     elif schema == GENERATOR_SCHEMA:
@@ -90,7 +88,7 @@ def train_autoencoder(
     opt = torch.optim.AdamW(ae.parameters(), lr=train.ae_lr)
     state: dict[str, Any] = {"step": 0, "log": [], "wall_s": 0.0, "complete": False}
     if out.is_file():
-        ckpt = torch.load(out, map_location="cpu", weights_only=False)
+        ckpt = load_checkpoint(out)
         if ckpt.get("schema") != AUTOENCODER_SCHEMA or ckpt["autoencoder_config"] != asdict(config):
             raise InvalidArgumentError(
                 f"{out} is not an autoencoder of this config; remove it or pick another --out"

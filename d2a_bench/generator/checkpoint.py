@@ -7,19 +7,19 @@ from typing import Any
 
 import torch
 
-from d2a_bench.errors import D2AError
+from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
+from d2a_bench.errors import CheckpointError
 from d2a_bench.generator.configuration_generator import GeneratorConfig
 from d2a_bench.generator.modeling_generator import Draw2ActDiT
 from d2a_bench.generator.pipeline import Draw2ActPipeline
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
-from d2a_bench.policy.training import save_checkpoint
 
 GENERATOR_SCHEMA = "d2a-bench/generator/1"
 SHIPPED_DIR = Path(__file__).resolve().parent / "checkpoints"
 """Shipped generator checkpoints, ``<variant>.pt`` with a model card ``<variant>.md`` beside each."""
 
 
-class GeneratorCheckpointError(D2AError):
+class GeneratorCheckpointError(CheckpointError):
     """A generator checkpoint is missing, corrupt, or of another version."""
 
 
@@ -33,13 +33,9 @@ def resolve_generator(name_or_path: str | Path) -> Path:
 
 def file_digest(path: Path) -> str:
     """A short content hash of a checkpoint file (what the evaluator's video cache keys on)."""
-    import hashlib
+    from d2a_bench.digests import file_sha256
 
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()[:16]
+    return file_sha256(path)[:16]
 
 
 def read_checkpoint(path: Path) -> dict[str, Any]:
@@ -48,10 +44,10 @@ def read_checkpoint(path: Path) -> dict[str, Any]:
             f"no generator checkpoint at {path}; train one with d2a-bench train-generator"
         )
     try:
-        ckpt = torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as exc:  # torch raises several unrelated types for a corrupt file
-        raise GeneratorCheckpointError(f"{path} is not a readable checkpoint ({exc})") from exc
-    if not isinstance(ckpt, dict) or ckpt.get("schema") != GENERATOR_SCHEMA:
+        ckpt = load_checkpoint(path)
+    except CheckpointError as exc:
+        raise GeneratorCheckpointError(str(exc)) from None
+    if ckpt.get("schema") != GENERATOR_SCHEMA:
         raise GeneratorCheckpointError(
             f"{path} is not a d2a-bench generator checkpoint of schema {GENERATOR_SCHEMA}"
         )

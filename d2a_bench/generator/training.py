@@ -30,6 +30,7 @@ import torch
 from tqdm import tqdm
 
 from d2a_bench import distributed
+from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.generator.autoencoder_training import load_autoencoder, train_autoencoder
 from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA
@@ -40,7 +41,7 @@ from d2a_bench.generator.modeling_generator import Draw2ActDiT
 from d2a_bench.generator.pipeline import Draw2ActPipeline, noise_schedule
 from d2a_bench.generator.validation import validate
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
-from d2a_bench.policy.training import cosine_lr, save_checkpoint
+from d2a_bench.policy.training import cosine_lr
 
 
 @dataclass(frozen=True, eq=False)
@@ -258,7 +259,7 @@ def read_resumable(out: Path, cfg: GeneratorConfig) -> dict[str, Any] | None:
     """The checkpoint at ``out`` to resume, None when there is none; refuses one of another config."""
     if not out.is_file():
         return None
-    ckpt = torch.load(out, map_location="cpu", weights_only=False)
+    ckpt = load_checkpoint(out)
     if ckpt.get("schema") != GENERATOR_SCHEMA or ckpt.get("generator_config") != cfg.to_dict():
         raise InvalidArgumentError(f"{out} was trained with another config or variant; choose a new --out")
     if "optimizer" not in ckpt:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import torch
+from d2a_bench.checkpoint_io import load_checkpoint
 
 
 def seed_ranges(seeds: list[int]) -> str:
@@ -21,7 +21,7 @@ def seed_ranges(seeds: list[int]) -> str:
 
 def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = None) -> str:
     """Markdown: the training command, data seeds, steps, wall time and validation figures."""
-    ckpt = torch.load(checkpoint, map_location="cpu", weights_only=False)
+    ckpt = load_checkpoint(checkpoint)
     state, cfg, train = ckpt["state"], ckpt["policy_config"], ckpt["train_config"]
     params = sum(v.numel() for v in ckpt["model"].values())
     vals = [e for e in state["log"] if "joint_mae_rad" in e]

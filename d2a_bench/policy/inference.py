@@ -20,8 +20,9 @@ import torch.nn.functional as F
 from numpy.typing import NDArray
 
 from d2a_bench.camera import relative_depth
+from d2a_bench.checkpoint_io import load_checkpoint
 from d2a_bench.config import DepthConfig
-from d2a_bench.errors import D2AError, InvalidArgumentError
+from d2a_bench.errors import CheckpointError, InvalidArgumentError
 from d2a_bench.policy.configuration_policy import PolicyConfig
 from d2a_bench.policy.modeling_policy import MultimodalPolicy
 from d2a_bench.policy.training import CHECKPOINT_SCHEMA
@@ -35,10 +36,6 @@ class JointPrediction:
     """(N, 7) joint angles [rad]."""
     gripper: NDArray[np.float64]
     """(N,) probability that the gripper is commanded closed."""
-
-
-class CheckpointError(D2AError):
-    """A policy checkpoint is missing, corrupt, or from another version."""
 
 
 SHIPPED_DIR = Path(__file__).resolve().parent / "checkpoints"
@@ -57,11 +54,8 @@ def load_policy(name_or_path: str | Path) -> MultimodalPolicy:
     path = resolve_policy(name_or_path)
     if not path.is_file():
         raise CheckpointError(f"no policy checkpoint at {path}")
-    try:
-        ckpt: dict[str, Any] = torch.load(path, map_location="cpu", weights_only=False)
-    except Exception as exc:  # pickle, zip and torch errors alike
-        raise CheckpointError(f"{path} is not a readable policy checkpoint ({exc})") from exc
-    if not isinstance(ckpt, dict) or ckpt.get("schema") != CHECKPOINT_SCHEMA:
+    ckpt = load_checkpoint(path)
+    if ckpt.get("schema") != CHECKPOINT_SCHEMA:
         raise CheckpointError(f"{path} is not a d2a-bench policy checkpoint ({CHECKPOINT_SCHEMA})")
     try:
         model = MultimodalPolicy(PolicyConfig.from_dict(ckpt["policy_config"]))

@@ -27,6 +27,7 @@ import torch.nn.functional as F
 from tqdm import tqdm
 
 from d2a_bench import distributed
+from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
 from d2a_bench.config import DepthConfig
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.policy.configuration_policy import PolicyConfig, TrainConfig
@@ -82,14 +83,6 @@ def policy_loss(
     out = net(rgb, dep if model.config.uses_depth else None, t0)
     loss = F.l1_loss(out[..., :GRIPPER], model.targets(joints))
     return loss + gripper_weight * F.binary_cross_entropy_with_logits(model.gripper_logit(out), grip)
-
-
-def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:
-    """Writes atomically (a temporary file renamed into place), creating the folder."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    torch.save(payload, tmp)
-    tmp.replace(path)
 
 
 def train_policy(
@@ -164,7 +157,7 @@ def _train(
     opt = torch.optim.AdamW(params, lr=train.lr, weight_decay=train.weight_decay)
 
     if out.is_file():
-        ckpt = torch.load(out, map_location="cpu", weights_only=False)
+        ckpt = load_checkpoint(out)
         if ckpt.get("schema") != CHECKPOINT_SCHEMA or ckpt.get("policy_config") != cfg.to_dict():
             raise InvalidArgumentError(f"{out} was trained with another config; choose a new --out")
         model.load_state_dict(ckpt["model"])
@@ -174,7 +167,7 @@ def _train(
         rng = np.random.default_rng(train.seed + 7919 * (state["step"] + 1))
         torch.manual_seed(train.seed + state["step"])
     elif autoencoder_from is not None:
-        other = torch.load(autoencoder_from, map_location="cpu", weights_only=False)
+        other = load_checkpoint(autoencoder_from)
         model.autoencoder.load_state_dict(
             {k[len("autoencoder.") :]: v for k, v in other["model"].items() if k.startswith("autoencoder.")}
         )
@@ -277,7 +270,7 @@ def _train(
 
 def export_release(checkpoint: Path, release: Path) -> Path:
     """A small copy of a finished checkpoint for shipping: weights, configs and logs, no optimizer."""
-    ckpt = torch.load(checkpoint, map_location="cpu", weights_only=False)
+    ckpt = load_checkpoint(checkpoint)
     keep = ("schema", "policy_config", "train_config", "model", "state", "train_seeds", "val_seeds")
     release.parent.mkdir(parents=True, exist_ok=True)
     save_checkpoint(release, {k: ckpt[k] for k in keep})
