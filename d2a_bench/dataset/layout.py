@@ -20,7 +20,6 @@ Episode i of a run with ``--seed S`` has seed S + i and folder ``episode_{i:06d}
 
 from __future__ import annotations
 
-import hashlib
 from pathlib import Path
 
 SCHEMA = "d2a-bench/dataset/1"
@@ -40,11 +39,3 @@ def episode_dirname(index: int) -> str:
 def episode_dir(root: Path, index: int, success: bool) -> Path:
     base = root if success else root / FAILED_DIR
     return base / episode_dirname(index)
-
-
-def sha256(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 20), b""):
-            h.update(chunk)
-    return h.hexdigest()

@@ -9,6 +9,7 @@ from tqdm import tqdm
 
 from d2a_bench.dataset import layout as L
 from d2a_bench.dataset.reader import read_episode, read_json, read_manifest
+from d2a_bench.digests import file_sha256
 from d2a_bench.errors import DatasetError
 
 
@@ -32,7 +33,7 @@ def _check_episode(root: Path, entry: dict, frames: int, width: int, height: int
         path = folder / name
         if not path.is_file():
             problems.append(f"{path}: missing")
-        elif L.sha256(path) != entry["checksums"].get(name):
+        elif file_sha256(path) != entry["checksums"].get(name):
             problems.append(f"{path}: content differs from the manifest's sha256 (corrupt or edited)")
     if problems:
         return problems

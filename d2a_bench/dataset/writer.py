@@ -9,6 +9,7 @@ from typing import Any
 
 from d2a_bench.config import EnvConfig
 from d2a_bench.dataset import layout as L
+from d2a_bench.digests import file_sha256
 from d2a_bench.episode import Episode
 from d2a_bench.outdir import claim, commit, remove_stale_temporaries, temporary_sibling, write_json
 from d2a_bench.video import write_depth, write_masks, write_mp4
@@ -50,7 +51,7 @@ def write_episode(root: Path, index: int, episode: Episode) -> EpisodeSummary:
     write_depth(tmp / "depth_mm.npz", episode.depth_m)
     write_masks(tmp / "mask.npz", episode.mask)
     (tmp / "episode.json").write_text(json.dumps(episode.low_dim()))
-    checksums = {name: L.sha256(tmp / name) for name in L.EPISODE_FILES}
+    checksums = {name: file_sha256(tmp / name) for name in L.EPISODE_FILES}
     (tmp / L.CHECKSUM_FILE).write_text(json.dumps(checksums, indent=1))
     commit(tmp, final)
     return EpisodeSummary(
