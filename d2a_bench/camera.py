@@ -17,6 +17,14 @@ from d2a_bench.config import CameraConfig, DepthConfig
 
 _WORLD_UP = np.array([0.0, 0.0, 1.0])
 
+NO_RETURN_DEPTH_M = 65.535
+"""Planar depth [m] of pixels that see no geometry, in observations, files and cases alike.
+
+It is the largest value 16-bit millimetres hold (65535), so it passes through
+the lossless depth files unchanged; every depth input is clipped to the
+workspace (``near_m``..``far_m``) before use, where it reads as "far".
+"""
+
 
 @dataclass(frozen=True)
 class Intrinsics:

@@ -14,10 +14,12 @@ import av
 import numpy as np
 from numpy.typing import NDArray
 
+from d2a_bench.camera import NO_RETURN_DEPTH_M
 from d2a_bench.errors import DatasetError
 
 DEPTH_SCALE_MM = 1000.0
-DEPTH_MAX_MM = 65535
+DEPTH_MAX_MM = round(NO_RETURN_DEPTH_M * DEPTH_SCALE_MM)
+"""65535: the no-return depth, the largest value a uint16 holds."""
 
 
 def write_mp4(path: Path, frames: NDArray[np.uint8], fps: float, crf: int = 16) -> None:
@@ -58,7 +60,7 @@ def read_mp4(path: Path) -> NDArray[np.uint8]:
 
 
 def depth_to_mm(depth_m: NDArray[np.floating]) -> NDArray[np.uint16]:
-    """Metric depth to 16-bit millimetres (values beyond 65.535 m saturate)."""
+    """Metric depth to 16-bit millimetres (values beyond 65.535 m, the no-return depth, saturate)."""
     return np.clip(np.round(depth_m * DEPTH_SCALE_MM), 0, DEPTH_MAX_MM).astype(np.uint16)
 
 

@@ -34,8 +34,9 @@ def _some_actions(env, n: int, seed: int = 0) -> np.ndarray:
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_passes_gymnasium_env_checker(make, env_id):
-    """gymnasium's check_env finds nothing wrong with the env."""
+def test_passes_gymnasium_env_checker(make, env_id, monkeypatch):
+    """gymnasium's check_env finds nothing wrong with the env, in every render mode."""
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")  # render_mode human: a window on no screen
     env = make(env_id, render_mode="rgb_array")
     check_env(env.unwrapped, skip_render_check=False)
 
@@ -64,6 +65,7 @@ def test_spaces_and_observation(make, env_id):
         "success",
         "reward_terms",
         "sim_diverged",
+        "action_clipped",
     ):
         assert key in info
 
@@ -165,13 +167,41 @@ def test_time_limit_truncates_after_n_minus_1_steps(make):
 
 
 def test_bad_action_is_rejected(make):
-    """An action of the wrong size or with NaNs gets a clear error."""
+    """An action of the wrong size, or with NaN or infinite entries, gets an error saying which."""
     env = make()
     env.reset(seed=0)
-    with pytest.raises(InvalidArgumentError, match="8 finite numbers"):
+    with pytest.raises(InvalidArgumentError, match=r"8 finite numbers.*shape \(7,\)"):
         env.unwrapped.step(np.zeros(7))
-    with pytest.raises(InvalidArgumentError, match="8 finite numbers"):
-        env.unwrapped.step(np.full(8, np.nan))
+    action = env.unwrapped._target_cmd.copy()
+    action[[2, 7]] = np.nan, np.inf
+    with pytest.raises(InvalidArgumentError, match=r"entries \[2, 7\] are not finite"):
+        env.unwrapped.step(action)
+
+
+def test_out_of_range_actions_are_clipped_and_said(make):
+    """Targets beyond the joint limits are clipped to them, and info says the action was clipped."""
+    env = make()
+    env.reset(seed=0)
+    hold = env.unwrapped._target_cmd.astype(np.float32)
+    assert env.step(hold)[4]["action_clipped"] is False
+    beyond = hold.copy()
+    beyond[0], beyond[7] = env.action_space.high[0] + 1.0, 2.0
+    assert env.step(beyond)[4]["action_clipped"] is True
+    np.testing.assert_allclose(env.unwrapped._target_cmd[[0, 7]], env.action_space.high[[0, 7]], rtol=1e-6)
+
+
+def test_pixels_that_see_nothing_have_the_no_return_depth(make):
+    """Depth where no geometry is seen is NO_RETURN_DEPTH_M, the value the 16-bit files hold too."""
+    from d2a_bench.camera import NO_RETURN_DEPTH_M
+    from d2a_bench.video import depth_to_mm
+
+    env = make()
+    obs, _ = env.reset(seed=0)
+    far = obs["depth"] >= 10.0
+    assert far.any() and np.all(obs["depth"][far] == np.float32(NO_RETURN_DEPTH_M))
+    assert env.observation_space["depth"].high.max() == np.float32(NO_RETURN_DEPTH_M)
+    assert np.all(depth_to_mm(obs["depth"][far]) == 65535)
+    assert np.abs(depth_to_mm(obs["depth"]) / 1000.0 - obs["depth"]).max() < 5.1e-4  # the same value, in mm
 
 
 def test_diverged_simulation_ends_the_episode_without_nans(make):
@@ -190,6 +220,35 @@ def test_invalid_render_mode_is_rejected():
     """An unsupported render mode gets an error listing the supported ones."""
     with pytest.raises(InvalidArgumentError, match="rgbd_tuple"):
         PickPlaceEnv(get_env_config(DEFAULT_ENV), render_mode="ansi")
+
+
+def test_human_render_mode_is_refused_at_construction_without_pygame(monkeypatch):
+    """render_mode human without pygame fails in gymnasium.make, naming the extra and the other modes."""
+    import sys
+
+    import gymnasium
+
+    monkeypatch.setitem(sys.modules, "pygame", None)  # as if not installed
+    with pytest.raises(
+        InvalidArgumentError, match=r"d2a-bench\[human\].*rgb_array, depth_array or rgbd_tuple"
+    ):
+        gymnasium.make(DEFAULT_ENV, render_mode="human")
+
+
+def test_human_render_mode_shows_frames_in_a_window(monkeypatch):
+    """render_mode human opens a window (SDL's dummy display here) and steps as usual."""
+    import gymnasium
+
+    pytest.importorskip("pygame")
+    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
+    env = gymnasium.make(DEFAULT_ENV, render_mode="human")
+    try:
+        obs, _ = env.reset(seed=0)
+        assert env.render() is None
+        obs, *_ = env.step(env.unwrapped._target_cmd.astype(np.float32))
+        assert obs["rgb"].shape == (128, 128, 3)
+    finally:
+        env.close()
 
 
 def test_camera_sees_objects_and_target(make):

@@ -12,7 +12,9 @@ while it holds and 0.0 otherwise, with dense shaping terms in
 
 Action: ``Box(8)``, 7 absolute arm joint targets [rad] and a gripper command in
 [0, 1] (0 open, 1 closed); one action per video frame, the targets ramped
-linearly from the previous action's over the frame. Observation: a ``Dict``
+linearly from the previous action's over the frame. Targets outside the joint
+limits (or a command outside [0, 1]) are clipped to them and
+``info["action_clipped"]`` is True; a non-finite action is refused. Observation: a ``Dict``
 with ``rgb`` (H, W, 3) uint8, ``depth`` (H, W) float32 planar depth [m] and
 ``joints`` (8,): the arm joint angles [rad] and the gripper opening [m].
 The time limit (N-1 steps for N frames) belongs to the registration.
@@ -29,14 +31,15 @@ from gymnasium import spaces
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv
 from numpy.typing import NDArray
 
-from d2a_bench.camera import T_world_cam, intrinsics, project, relative_depth
+from d2a_bench.camera import NO_RETURN_DEPTH_M, T_world_cam, intrinsics, project, relative_depth
 from d2a_bench.config import EnvConfig, load_env_config
 from d2a_bench.envs.success import PlaceState, judge
+from d2a_bench.envs.window import FrameWindow
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.paths import assets_dir
 from d2a_bench.sim import objects
 from d2a_bench.sim.layout import Layout, PlacedObject, sample_layout
-from d2a_bench.sim.render import CameraRenderer, far_clip_m
+from d2a_bench.sim.render import CameraRenderer
 from d2a_bench.sim.scene import (
     FINGER_OPEN_M,
     HOME_ARM_QPOS,
@@ -60,12 +63,14 @@ class PickPlaceEnv(MujocoEnv):
 
     Args:
         config: The env config, or the path of its YAML file.
-        render_mode: ``rgb_array``, ``depth_array``, ``rgbd_tuple`` or None.
+        render_mode: ``rgb_array``, ``depth_array``, ``rgbd_tuple``, ``human`` (a pygame
+            window, ``d2a-bench[human]``; refused here when pygame or a display is missing)
+            or None.
     """
 
     # gymnasium reads render modes from the class before constructing it.
     metadata: dict[str, Any] = {  # noqa: RUF012
-        "render_modes": ["rgb_array", "depth_array", "rgbd_tuple"],
+        "render_modes": ["rgb_array", "depth_array", "rgbd_tuple", "human"],
         "render_fps": 8,  # per instance: from the env YAML's fps
     }
 
@@ -100,8 +105,8 @@ class PickPlaceEnv(MujocoEnv):
         self.observation_space = spaces.Dict(
             {
                 "rgb": observation_space["rgb"],
-                # Pixels that see no geometry get the far clipping distance.
-                "depth": spaces.Box(0.0, far_clip_m(self.model), (h, w), np.float32),
+                # Pixels that see no geometry get NO_RETURN_DEPTH_M (65.535 m).
+                "depth": spaces.Box(0.0, NO_RETURN_DEPTH_M, (h, w), np.float32),
                 "joints": spaces.Box(
                     np.r_[self._arm_low, 0.0],
                     np.r_[self._arm_high, 2 * FINGER_OPEN_M],
@@ -122,6 +127,9 @@ class PickPlaceEnv(MujocoEnv):
         self.intrinsics = intrinsics(cam)
         self.T_world_cam = T_world_cam(cam)
         self._renderer: CameraRenderer | None = None
+        self._window: FrameWindow | None = None
+        if render_mode == "human":
+            self._window = FrameWindow(w, h, config.episode.fps, config.env_id)
         self._layout: Layout | None = None
         self._target_cmd = np.zeros(8)
         self._start_z = 0.0
@@ -160,12 +168,20 @@ class PickPlaceEnv(MujocoEnv):
         self, action: NDArray[Any]
     ) -> tuple[dict[str, NDArray[Any]], float, bool, bool, dict[str, Any]]:
         action = np.asarray(action, dtype=np.float64)
-        if action.shape != (8,) or not np.all(np.isfinite(action)):
+        if action.shape != (8,):
             raise InvalidArgumentError(
                 "an action is 8 finite numbers (7 joint targets [rad], gripper in [0, 1]); "
                 f"got shape {action.shape}"
             )
+        if not np.all(np.isfinite(action)):
+            bad = [i for i in range(8) if not np.isfinite(action[i])]
+            raise InvalidArgumentError(
+                f"an action is 8 finite numbers; entries {bad} are not finite ({action.tolist()})"
+            )
+        # Targets beyond the joint limits (or a gripper command outside [0, 1]) are
+        # clipped to them, as a position-controlled arm would; info says when.
         target = np.clip(action, self._action_low, self._action_high)
+        clipped = bool(np.any(target != action))
         before = mujoco.mj_stateSize(self.model, mujoco.mjtState.mjSTATE_INTEGRATION)
         saved = np.empty(before)
         mujoco.mj_getState(self.model, self.data, saved, mujoco.mjtState.mjSTATE_INTEGRATION)
@@ -189,8 +205,10 @@ class PickPlaceEnv(MujocoEnv):
         self._max_lift_m = max(self._max_lift_m, lift)
 
         obs = self._get_obs()
-        info = self._info(sim_diverged=diverged)
+        info = self._info(sim_diverged=diverged, action_clipped=clipped)
         reward = 1.0 if info["success"] else 0.0
+        if self.render_mode == "human":
+            self.render()  # MujocoEnv.reset does the same after a reset
         return obs, reward, diverged, False, info
 
     def _get_obs(self) -> dict[str, NDArray[Any]]:
@@ -212,6 +230,10 @@ class PickPlaceEnv(MujocoEnv):
         if self.render_mode is None:
             return None
         rgb, depth = self._camera().rgbd(self.data)
+        if self.render_mode == "human":
+            if self._window is not None:  # a pickled copy shows no window
+                self._window.show(rgb)
+            return None
         return {"rgb_array": rgb, "depth_array": depth, "rgbd_tuple": (rgb, depth)}[self.render_mode]
 
     def object_geom_ids(self) -> NDArray[np.int32]:
@@ -228,12 +250,17 @@ class PickPlaceEnv(MujocoEnv):
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
+        if self._window is not None:
+            self._window.close()
+            self._window = None
         super().close()
 
     def __getstate__(self) -> dict[str, Any]:
-        # GL contexts do not pickle; the copy makes its own on first render.
+        # GL contexts and windows do not pickle; the copy makes its own renderer on
+        # first render, and shows no window.
         state = self.__dict__.copy()
         state["_renderer"] = None
+        state["_window"] = None
         return state
 
     # -- scene ------------------------------------------------------------------
@@ -297,7 +324,7 @@ class PickPlaceEnv(MujocoEnv):
         sides = self._finger_side[other]
         return bool((sides == 1).any()), bool((sides == 2).any())
 
-    def _info(self, *, sim_diverged: bool) -> dict[str, Any]:
+    def _info(self, *, sim_diverged: bool, action_clipped: bool = False) -> dict[str, Any]:
         ids, d, cfg = self._ids, self.data, self.config
         body = ids.slot_bodies[0]
         pos = d.xpos[body].copy()
@@ -329,6 +356,7 @@ class PickPlaceEnv(MujocoEnv):
             "max_lift_m": self._max_lift_m,
             "success": verdict.success and not sim_diverged,
             "sim_diverged": sim_diverged,
+            "action_clipped": action_clipped,
             "reward_terms": verdict.reward_terms,
         }
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import functools
 import multiprocessing as mp
+import os
+import sys
 from collections.abc import Iterator, Sequence
 from typing import Any
 
@@ -38,5 +40,24 @@ class LocalExecutor(Executor):
                 close_worker()
             return
         ctx = mp.get_context("spawn")
-        with ctx.Pool(min(self.workers, len(shards))) as pool:
+        with ctx.Pool(
+            min(self.workers, len(shards)), initializer=_end_with_parent, initargs=(os.getpid(),)
+        ) as pool:
             yield from pool.imap_unordered(functools.partial(run_all_stages, job), shards)
+
+
+def _end_with_parent(parent_pid: int) -> None:
+    """Pool initializer: the worker ends at once, quietly, when the process that started it dies.
+
+    Without it a worker whose parent was killed (``kill -9``) finishes its shard
+    and dies on a broken pipe, printing tracebacks. Linux only (``prctl``); elsewhere
+    the worker ends at its next result, as before.
+    """
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        pr_set_pdeathsig = 1
+        ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, signal.SIGKILL)
+    if os.getppid() != parent_pid:  # it died before prctl took effect
+        os._exit(1)

@@ -12,12 +12,14 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import contextlib
+import atexit
+import weakref
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from d2a_bench.camera import NO_RETURN_DEPTH_M
 from d2a_bench.sim.objects import VISIBLE_GROUP
 
 
@@ -36,11 +38,6 @@ def _gl_context_class() -> type:
     from mujoco import gl_context
 
     return gl_context.GLContext  # type: ignore[attr-defined,no-any-return]
-
-
-def far_clip_m(model: mujoco.MjModel) -> float:
-    """Depth [m] of pixels that see no geometry (MuJoCo's far clipping plane)."""
-    return float(np.float32(model.vis.map.zfar * model.stat.extent))
 
 
 class CameraRenderer:
@@ -80,6 +77,12 @@ class CameraRenderer:
             self._con = mujoco.MjrContext(self._model, mujoco.mjtFontScale.mjFONTSCALE_100)
             mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, self._con)
             self._con.readDepthMap = mujoco.mjtDepthMap.mjDEPTH_ZEROFAR
+            _OPEN.add(self)
+            # Exit handlers run last-registered first: re-registering after the GL
+            # backend registered its own (EGL terminates its display) closes the
+            # renderers while the display is still there.
+            atexit.unregister(_close_open_renderers)
+            atexit.register(_close_open_renderers)
         else:
             self._gl.make_current()  # type: ignore[union-attr]
         return self._con
@@ -105,7 +108,7 @@ class CameraRenderer:
         """One render pass: ``(rgb (H, W, 3) uint8, depth_m (H, W) float32)``.
 
         Depth is planar (distance along the optical axis) in metres; pixels that
-        see no geometry get the far clipping distance.
+        see no geometry get :data:`~d2a_bench.camera.NO_RETURN_DEPTH_M`.
         """
         con = self._render(data, segment=False)
         mujoco.mjr_readPixels(self._rgb, self._zbuf, self._rect, con)
@@ -135,8 +138,10 @@ class CameraRenderer:
         c = -(zfar + znear) / (zfar - znear)
         d = -(np.float32(2) * zfar * znear) / (zfar - znear)
         c, d = np.float32(-0.5) * c - np.float32(0.5), np.float32(-0.5) * d
-        depth = float(d) / (zbuf.astype(np.float64) + float(c))
-        return np.minimum(depth, far_clip_m(self._model)).astype(np.float32)
+        with np.errstate(divide="ignore"):
+            depth = float(d) / (zbuf.astype(np.float64) + float(c))
+        # Nothing was drawn where the z-buffer holds its clear value (0 = the far plane).
+        return np.where(zbuf > 0, np.minimum(depth, NO_RETURN_DEPTH_M), NO_RETURN_DEPTH_M).astype(np.float32)
 
     def close(self) -> None:
         """Frees the GL resources; the renderer can be used again afterwards."""
@@ -145,7 +150,23 @@ class CameraRenderer:
             self._con.free()
             self._gl.free()  # type: ignore[union-attr]
         self._con, self._gl = None, None
+        _OPEN.discard(self)
 
     def __del__(self) -> None:
-        with contextlib.suppress(Exception):
+        # No module globals here: at interpreter exit they may already be None
+        # (the renderers still open then were closed by _close_open_renderers).
+        if self._con is None:
+            return
+        try:  # noqa: SIM105 - contextlib may be gone by now
             self.close()
+        except Exception:
+            pass
+
+
+_OPEN: weakref.WeakSet[CameraRenderer] = weakref.WeakSet()
+"""Renderers holding a GL context, closed at exit while the modules they need still exist."""
+
+
+def _close_open_renderers() -> None:
+    for renderer in list(_OPEN):
+        renderer.close()
