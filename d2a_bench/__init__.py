@@ -1,7 +1,8 @@
 """d2a-bench: a simulation benchmark for trajectory-conditioned robot video generation.
 
-Importing the package registers every env id found in ``envs/*.yaml`` with
-gymnasium, so ``gymnasium.make("D2A-PickPlace-v0")`` works afterwards (and
+Importing the package registers every env id found in ``envs/*.yaml`` (and in
+the folders of ``D2A_ENVS_PATH``) with gymnasium, so
+``gymnasium.make("D2A-PickPlace-v0")`` works afterwards (and
 ``gymnasium.make("d2a_bench:D2A-PickPlace-v0")`` works without the import).
 """
 
@@ -12,9 +13,23 @@ import os
 # MuJoCo picks its GL backend when first imported; headless EGL unless the user chose.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from d2a_bench.registration import get_env_config, known_env_ids, make_env, register_envs
+from d2a_bench.registration import (
+    get_env_config,
+    known_env_ids,
+    make_env,
+    register_default_envs,
+    register_envs,
+    unavailable_envs,
+)
 
 __version__ = "0.1.0"
-__all__ = ["__version__", "get_env_config", "known_env_ids", "make_env", "register_envs"]
+__all__ = [
+    "__version__",
+    "get_env_config",
+    "known_env_ids",
+    "make_env",
+    "register_envs",
+    "unavailable_envs",
+]
 
-register_envs()
+register_default_envs()

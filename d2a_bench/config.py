@@ -13,10 +13,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from d2a_bench.errors import ConfigError
-from d2a_bench.yaml_section import Section
+from d2a_bench.yaml_section import Section, read_yaml
 
 SHAPES = ("cube", "can", "cup", "block")
 """Object shapes the scene builder knows (see :mod:`d2a_bench.sim.objects`)."""
@@ -304,10 +301,4 @@ def parse_env_config(data: Any, source: str = "<memory>") -> EnvConfig:
 def load_env_config(path: str | Path) -> EnvConfig:
     """Reads and validates one env YAML file."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{path}: not valid YAML ({exc})") from exc
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot be read ({exc.strerror})") from exc
-    return parse_env_config(data, str(path))
+    return parse_env_config(read_yaml(path), str(path))

@@ -5,10 +5,13 @@ Adding an env variant means adding a YAML file; nothing here changes.
 
 from __future__ import annotations
 
+import logging
+import os
 from pathlib import Path
 from typing import Any
 
 import gymnasium
+import yaml
 
 from d2a_bench.config import EnvConfig, load_env_config
 from d2a_bench.errors import ConfigError, UnknownEnvError
@@ -17,7 +20,17 @@ from d2a_bench.paths import envs_dir
 TASKS = {"pick_place": "d2a_bench.envs.pick_place:PickPlaceEnv"}
 """Task name (the YAML's ``task`` key) to the env class's entry point."""
 
+DEFAULT_ENV_ID = "D2A-PickPlace-v0"
+"""The env commands use when none is named."""
+
+ENVS_PATH_VARIABLE = "D2A_ENVS_PATH"
+"""Folders of env YAML files (``os.pathsep``-separated) registered on import, beside ``envs/``."""
+
+log = logging.getLogger(__name__)
+
 _CONFIGS: dict[str, EnvConfig] = {}
+_UNAVAILABLE: dict[str, str] = {}
+"""Env ids whose YAML file is invalid, and why."""
 
 
 def env_files(folder: Path | None = None) -> list[Path]:
@@ -25,24 +38,55 @@ def env_files(folder: Path | None = None) -> list[Path]:
     return sorted((folder or envs_dir()).glob("*.yaml"))
 
 
+def _declared_id(path: Path) -> str:
+    """The id a file declares, as far as it can be read (else its name: files are named after their id)."""
+    try:
+        data = yaml.safe_load(path.read_text())
+        if isinstance(data, dict) and isinstance(data.get("id"), str):
+            return data["id"]
+    except (OSError, yaml.YAMLError):
+        pass
+    return path.stem
+
+
+def _checked_config(path: Path) -> EnvConfig:
+    config = load_env_config(path)
+    if config.task not in TASKS:
+        raise ConfigError(f"{path}: key 'task' must be one of {', '.join(TASKS)}; got {config.task!r}")
+    known = _CONFIGS.get(config.env_id)
+    if known is not None and Path(known.source) != path:
+        raise ConfigError(f"{path}: id {config.env_id!r} is already defined by {known.source}")
+    return config
+
+
+def unavailable_env(reason: str, **kwargs: Any) -> gymnasium.Env:
+    """The entry point of an env id whose YAML file is invalid: ``gymnasium.make`` says why."""
+    raise ConfigError(reason)
+
+
 def register_envs(folder: Path | None = None) -> list[str]:
-    """Reads every YAML file in ``folder`` and registers its id with gymnasium.
+    """Reads every YAML file in ``folder`` (default: the shipped ``envs/``) and registers its id.
+
+    An invalid file (bad key, unknown task, an id another file defines) makes
+    only its own env unavailable: one line is logged naming the file and the
+    key, and using that id raises the same error. A user folder is also added
+    to :data:`ENVS_PATH_VARIABLE` of this process, so the worker processes it
+    starts register the same envs.
 
     Returns:
         The ids registered.
-
-    Raises:
-        ConfigError: if a file is invalid, names an unknown task, or repeats an id.
     """
+    if folder is not None:
+        _remember_folder(Path(folder))
     ids = []
     for path in env_files(folder):
-        config = load_env_config(path)
-        if config.task not in TASKS:
-            raise ConfigError(f"{path}: key 'task' must be one of {', '.join(TASKS)}; got {config.task!r}")
-        known = _CONFIGS.get(config.env_id)
-        if known is not None and Path(known.source) != path:
-            raise ConfigError(f"{path}: id {config.env_id!r} is already defined by {known.source}")
+        try:
+            config = _checked_config(path)
+        except ConfigError as exc:
+            _mark_unavailable(path, str(exc))
+            continue
         _CONFIGS[config.env_id] = config
+        _UNAVAILABLE.pop(config.env_id, None)
         gymnasium.register(
             id=config.env_id,
             entry_point=TASKS[config.task],
@@ -51,6 +95,41 @@ def register_envs(folder: Path | None = None) -> list[str]:
         )
         ids.append(config.env_id)
     return ids
+
+
+def _mark_unavailable(path: Path, reason: str) -> None:
+    env_id = _declared_id(path)
+    log.warning("d2a-bench: %s (env %s is unavailable)", reason, env_id)
+    known = _CONFIGS.get(env_id)
+    if known is not None and Path(known.source) != path:
+        return  # another file defines this id properly; that one stays
+    _CONFIGS.pop(env_id, None)
+    _UNAVAILABLE[env_id] = reason
+    gymnasium.register(id=env_id, entry_point=f"{__name__}:unavailable_env", kwargs={"reason": reason})
+
+
+def _remember_folder(folder: Path) -> None:
+    folders = [f for f in os.environ.get(ENVS_PATH_VARIABLE, "").split(os.pathsep) if f]
+    if str(folder.resolve()) not in {str(Path(f).resolve()) for f in folders}:
+        os.environ[ENVS_PATH_VARIABLE] = os.pathsep.join([*folders, str(folder.resolve())])
+
+
+def register_default_envs() -> list[str]:
+    """The shipped envs, then those of every folder in :data:`ENVS_PATH_VARIABLE` (run on import)."""
+    ids = register_envs()
+    for folder in os.environ.get(ENVS_PATH_VARIABLE, "").split(os.pathsep):
+        if not folder:
+            continue
+        if Path(folder).is_dir():
+            ids += register_envs(Path(folder))
+        else:
+            log.warning("d2a-bench: %s names %s, which is not a folder", ENVS_PATH_VARIABLE, folder)
+    return ids
+
+
+def unavailable_envs() -> dict[str, str]:
+    """Env ids whose YAML file is invalid, and why (``d2a-bench envs`` lists them)."""
+    return dict(sorted(_UNAVAILABLE.items()))
 
 
 def known_env_ids() -> list[str]:
@@ -62,7 +141,10 @@ def get_env_config(env_id: str) -> EnvConfig:
 
     Raises:
         UnknownEnvError: listing the known ids.
+        ConfigError: if the id's YAML file is invalid (naming file and key).
     """
+    if env_id in _UNAVAILABLE:
+        raise ConfigError(f"env {env_id} is unavailable: {_UNAVAILABLE[env_id]}")
     try:
         return _CONFIGS[env_id]
     except KeyError:

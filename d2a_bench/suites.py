@@ -7,13 +7,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from d2a_bench.errors import ConfigError, InvalidArgumentError
+from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.evaluation.report import MEAN_FIELDS
 from d2a_bench.paths import benchmarks_file
 from d2a_bench.registration import get_env_config
-from d2a_bench.yaml_section import Section
+from d2a_bench.yaml_section import Section, read_yaml
 
 SCHEMA = "d2a-bench/benchmarks/1"
 
@@ -102,11 +100,7 @@ def load_suites(path: str | Path | None = None) -> dict[str, Suite]:
         ConfigError: naming the file and key of anything malformed.
     """
     path = Path(path) if path else benchmarks_file()
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise ConfigError(f"{path}: cannot be read as YAML ({exc})") from exc
-    top = Section(data, "", str(path))
+    top = Section(read_yaml(path), "", str(path))
     if top.text("schema") != SCHEMA:
         raise top.fail("schema", f"must be {SCHEMA!r}")
     section = top.section("suites")
@@ -121,14 +115,22 @@ def load_suites(path: str | Path | None = None) -> dict[str, Suite]:
             methods[method] = bounds
         suite = Suite(name, sec.text("env"), sec.integer("seed"), sec.integer("episodes", minimum=1), methods)
         sec.close()
-        get_env_config(suite.env_id)  # unknown env ids fail here, listing the known ones
         suites[name] = suite
     top.close()
     return suites
 
 
 def get_suite(name: str, path: str | Path | None = None) -> Suite:
+    """Suite ``name`` of a benchmarks file, on a registered and valid env.
+
+    Raises:
+        InvalidArgumentError: for an unknown suite, listing the known ones.
+        UnknownEnvError: if the suite's env id is not registered.
+        ConfigError: if the file is malformed, or the suite's env YAML is invalid.
+    """
     suites = load_suites(path)
     if name not in suites:
         raise InvalidArgumentError(f"unknown suite {name!r}; known suites: {', '.join(sorted(suites))}")
+    # Only the suite asked for needs its env: a broken env YAML leaves the other suites usable.
+    get_env_config(suites[name].env_id)
     return suites[name]

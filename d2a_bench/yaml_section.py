@@ -7,9 +7,13 @@ and the file in its error; :meth:`Section.close` rejects keys nobody asked for
 
 from __future__ import annotations
 
+import difflib
 import math
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
+
+import yaml
 
 from d2a_bench.errors import ConfigError
 
@@ -42,7 +46,9 @@ class Section:
         self._used.add(key)
         if key not in self._data:
             if default is ...:
-                raise self.fail(key, "is missing")
+                near = difflib.get_close_matches(key, [k for k in self._data if isinstance(k, str)], 1)
+                hint = f" ('{self._key(near[0])}' is there: misspelt?)" if near else ""
+                raise self.fail(key, f"is missing{hint}")
             return default
         return self._data[key]
 
@@ -96,6 +102,27 @@ class Section:
         return low, high
 
     def close(self) -> None:
-        unknown = sorted(set(self._data) - self._used)
+        """Rejects the keys no accessor asked for, suggesting the known key nearest each."""
+        unknown = sorted(set(self._data) - self._used, key=str)
         if unknown:
-            raise self.fail(unknown[0], "is not a known setting (misspelt?)")
+            near = difflib.get_close_matches(str(unknown[0]), sorted(self._used), 1)
+            hint = (
+                f"did you mean '{self._key(near[0])}'?" if near else f"known: {', '.join(sorted(self._used))}"
+            )
+            raise self.fail(str(unknown[0]), f"is not a known setting; {hint}")
+
+
+def read_yaml(path: Path) -> Any:
+    """The parsed content of a YAML file.
+
+    Raises:
+        ConfigError: naming the file: missing, unreadable, or not YAML.
+    """
+    try:
+        return yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such file") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"{path}: not valid YAML ({exc})") from exc
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{path}: cannot be read ({exc})") from exc

@@ -87,3 +87,19 @@ def test_top_level_must_be_mapping():
     """A YAML list instead of a mapping is rejected."""
     with pytest.raises(ConfigError, match="must be a mapping"):
         parse_env_config([1, 2, 3])
+
+
+def test_misspelt_keys_get_the_right_spelling():
+    """A misspelt key is reported with the key it most likely means, missing or unknown."""
+    renamed = copy.deepcopy(BASE)
+    renamed["camera"]["fov_deg"] = renamed["camera"].pop("fovy_deg")
+    with pytest.raises(ConfigError, match=r"'camera\.fovy_deg' is missing \('camera\.fov_deg' is there"):
+        parse_env_config(renamed, "test.yaml")
+    with pytest.raises(ConfigError, match=r"'success\.min_lift' is not a known setting; did you mean"):
+        parse_env_config(_with("success.min_lift", 0.03), "test.yaml")
+
+
+def test_missing_file_is_named_as_missing(tmp_path: Path):
+    """A file that does not exist is reported as missing, not as bad YAML."""
+    with pytest.raises(ConfigError, match=r"nope\.yaml: no such file"):
+        load_env_config(tmp_path / "nope.yaml")
