@@ -42,10 +42,11 @@ def _validate(args: argparse.Namespace) -> int:
 
 
 def _preview(args: argparse.Namespace) -> int:
-    from d2a_bench.preview import write_preview
+    from d2a_bench.preview import PREVIEW_EPISODES, write_preview
 
     out = Path(args.out) if args.out else Path(args.dir) / "preview"
-    sheet, gif, refs = write_preview(Path(args.dir), out, args.episodes)
+    episodes = PREVIEW_EPISODES if args.episodes is None else args.episodes
+    sheet, gif, refs = write_preview(Path(args.dir), out, episodes)
     print(f"wrote {sheet}, {gif} and {refs}")
     return 0
 
@@ -145,6 +146,16 @@ def _method_options(pairs: list[str] | None) -> dict[str, str]:
 
 def _cases_from(args: argparse.Namespace) -> tuple[str, int, int]:
     """(env id, episodes, seed) from --suite or --episodes/--seed/--env."""
+    from d2a_bench.registration import DEFAULT_ENV_ID
+
+    env_id, episodes, seed = _cases_asked(args)
+    if episodes is None:
+        raise InvalidArgumentError("give --suite NAME or --episodes N [--seed S]")
+    return env_id or DEFAULT_ENV_ID, episodes, seed or 0
+
+
+def _cases_asked(args: argparse.Namespace) -> tuple[str | None, int | None, int | None]:
+    """(env id, episodes, seed) as --suite or --episodes/--seed/--env give them; None where not given."""
     from d2a_bench.suites import get_suite
 
     if args.suite:
@@ -152,15 +163,16 @@ def _cases_from(args: argparse.Namespace) -> tuple[str, int, int]:
             raise InvalidArgumentError("give either --suite or --episodes/--seed, not both")
         suite = get_suite(args.suite, args.benchmarks)
         return suite.env_id, suite.episodes, suite.seed
-    if args.episodes is None:
-        raise InvalidArgumentError("give --suite NAME or --episodes N [--seed S]")
-    return args.env, args.episodes, args.seed or 0
+    if args.episodes is None and args.seed is not None:
+        raise InvalidArgumentError("--seed needs --episodes N")
+    return args.env, args.episodes, args.seed
 
 
 def _evaluate(args: argparse.Namespace) -> int:
     from d2a_bench.evaluation.runner import evaluate
 
-    env_id, episodes, seed = _cases_from(args)
+    # Without --suite/--episodes, the method's own cases (external: the videos' cases.json).
+    env_id, episodes, seed = _cases_asked(args)
     options = _method_options(args.method_option)
     if args.videos:
         options["videos"] = args.videos
@@ -211,7 +223,7 @@ def _check(args: argparse.Namespace) -> int:
 
 
 def _envs(args: argparse.Namespace) -> int:
-    from d2a_bench.registration import get_env_config, known_env_ids
+    from d2a_bench.registration import get_env_config, known_env_ids, unavailable_envs
 
     for env_id in known_env_ids():
         c = get_env_config(env_id)
@@ -219,6 +231,8 @@ def _envs(args: argparse.Namespace) -> int:
             f"{env_id}: {c.camera.width}x{c.camera.height}, {c.episode.frames} frames at "
             f"{c.episode.fps:g} fps ({c.source})"
         )
+    for env_id, reason in unavailable_envs().items():
+        print(f"{env_id}: UNAVAILABLE: {reason}")
     return 0
 
 
@@ -283,7 +297,7 @@ def _add_case_arguments(p: argparse.ArgumentParser) -> None:
     """Which cases a command runs: ``--suite`` or ``--episodes/--seed/--env`` (see ``_cases_from``)."""
     p.add_argument("--suite", help="a suite of benchmarks.yaml (smoke, standard, ...)")
     p.add_argument("--benchmarks", help="benchmarks file (default: the shipped benchmarks.yaml)")
-    p.add_argument("--env", default="D2A-PickPlace-v0", help="env id, with --episodes")
+    p.add_argument("--env", help="env id, with --episodes (default D2A-PickPlace-v0)")
     p.add_argument("--episodes", type=int, help="number of cases N, instead of --suite")
     p.add_argument("--seed", type=int, help="case i replays seed S + i (default 0)")
 
@@ -307,7 +321,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("preview", help="write a contact sheet PNG and a GIF of a few episodes")
     p.add_argument("dir")
     p.add_argument("--out", help="output folder (default DIR/preview)")
-    p.add_argument("--episodes", type=int, default=4, help="episodes to show (default 4)")
+    p.add_argument("--episodes", type=int, help="episodes to show, one row each (default: the first 8)")
     p.set_defaults(run=_preview)
 
     p = sub.add_parser("export-cases", help="write benchmark cases for any video model")
@@ -362,12 +376,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--policy", help="rgbd, rgb or a checkpoint file (default: rgbd for methods with depth, else rgb)"
     )
-    p.add_argument("--videos", help="for --method external: one folder per case id (see FORMAT.md)")
+    p.add_argument(
+        "--videos",
+        help="for --method external: one folder per case id, with the export's cases.json beside them "
+        "(see FORMAT.md); without --suite/--episodes the run scores those cases",
+    )
     p.add_argument("--variant", help="for --method ours: the ablation (default full; see train-generator)")
     p.add_argument(
         "--method-option", action="append", metavar="KEY=VALUE", help="passed to the method (repeatable)"
     )
-    p.add_argument("--force", action="store_true", help="regenerate videos even when cached")
+    p.add_argument(
+        "--force",
+        action="store_true",
+        help="generate every video and score every case again (default: resume; a case whose "
+        "external video changed is scored again anyway)",
+    )
     p.set_defaults(run=_evaluate)
 
     p = sub.add_parser("report", help="merge evaluation runs into one table, plot and paired comparison")
@@ -388,6 +411,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    # Killed with kill -9, this process leaves its worker pool's semaphores to
+    # multiprocessing's resource tracker, which removes them and warns about each
+    # run; the tracker takes its warning filters from here when it starts.
+    quiet = "ignore:resource_tracker:UserWarning"
+    if quiet not in sys.warnoptions:
+        sys.warnoptions.append(quiet)
     args = build_parser().parse_args(argv)
     run: Callable[[argparse.Namespace], int] = args.run
     try:

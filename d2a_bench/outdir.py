@@ -59,7 +59,7 @@ def claim(root: Path, identity_file: str, wanted: dict[str, Any], kind: str) -> 
             if found.get(key) != value:
                 shown = "" if isinstance(value, dict) else f" ({found.get(key)!r} there, {value!r} asked)"
                 raise DatasetError(
-                    f"{root} holds a {kind} with another {key}{shown}; use a new --out folder for this one"
+                    f"{root} holds {_a(kind)} with another {key}{shown}; use a new --out folder for this one"
                 )
     else:
         try:
@@ -68,6 +68,10 @@ def claim(root: Path, identity_file: str, wanted: dict[str, Any], kind: str) -> 
         except OSError as exc:
             raise DatasetError(f"cannot write to {root} ({exc.strerror}); choose a writable --out") from exc
     remove_stale_temporaries(root)
+
+
+def _a(noun: str) -> str:
+    return f"{'an' if noun[:1] in 'aeiou' else 'a'} {noun}"
 
 
 def remove_stale_temporaries(folder: Path) -> None:

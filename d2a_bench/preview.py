@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 from PIL import Image, ImageDraw
 
+from d2a_bench.checks import check_count
 from d2a_bench.dataset.reader import episode_folders, read_episode
 from d2a_bench.episode import Episode
 from d2a_bench.errors import DatasetError
@@ -72,9 +73,14 @@ def reference_sheet(episodes: list[Episode]) -> Image.Image:
     return Image.fromarray(np.concatenate([np.asarray(header), body], axis=0))
 
 
-def write_preview(root: Path, out: Path, n_episodes: int = 4) -> tuple[Path, Path, Path]:
+PREVIEW_EPISODES = 8
+"""Episodes a preview shows by default: one row each."""
+
+
+def write_preview(root: Path, out: Path, n_episodes: int = PREVIEW_EPISODES) -> tuple[Path, Path, Path]:
     """Writes ``contact_sheet.png``, ``episodes.gif`` and ``references.png`` (the
-    reference-image variants) for the first episodes of a dataset."""
+    reference-image variants) for the first ``n_episodes`` episodes of a dataset, one row each."""
+    check_count("--episodes", n_episodes)
     folders = episode_folders(root, include_failed=True)[:n_episodes]
     if not folders:
         raise DatasetError(f"{root} holds no episodes to preview")

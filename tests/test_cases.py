@@ -146,3 +146,21 @@ def test_export_is_resumable_after_a_lost_case(tmp_path):
     export_cases(ENV, 2, 400, out, progress=False)
     assert (out / "case_0001" / "trajectory.json").read_text() == before
     assert Path(out / "case_0000" / "case.json").is_file()
+
+
+def test_case_set_of_an_export_ties_videos_to_their_cases(tmp_path):
+    """cases.json names env and seeds; a prefix of its cases is accepted, other cases are refused."""
+    from d2a_bench.cases.index import read_case_set
+
+    out = tmp_path / "cases"
+    export_cases(ENV, 2, 500, out, progress=False)
+    found = read_case_set(out)
+    assert found is not None and (found.env_id, found.base_seed, found.n_cases) == (ENV, 500, 2)
+    found.check_request(ENV, 1, 500, "the videos")
+    for episodes, seed in ((3, 500), (2, 501)):
+        with pytest.raises(InvalidArgumentError, match=r"seeds 500\.\.501 .*but the run asks for"):
+            found.check_request(ENV, episodes, seed, "the videos")
+    assert read_case_set(tmp_path) is None
+    (tmp_path / L.INDEX_FILE).write_text('{"schema": "other"}')
+    with pytest.raises(DatasetError, match=r"not the cases\.json"):
+        read_case_set(tmp_path)

@@ -43,6 +43,8 @@ def test_validate_fails_on_broken_data(small_dataset, tmp_path, capsys):
             "--seed must be an integer >= 0",
         ),
         (["validate", "/nonexistent/ds"], "not a d2a-bench dataset"),
+        (["check", "--suite", "smoke", "--benchmarks", "nope.yaml"], "nope.yaml: no such file"),
+        (["evaluate", "--method", "first-frame", "--seed", "3", "--out", "r"], "--seed needs --episodes"),
     ],
 )
 def test_bad_input_gets_a_message_and_exit_2(tmp_path, monkeypatch, capsys, argv, message):
@@ -59,6 +61,20 @@ def test_non_integer_count_is_an_argparse_error(capsys):
         main(["generate", "--episodes", "two", "--out", "x"])
     assert exc.value.code == 2
     assert "invalid int value" in capsys.readouterr().err
+
+
+def test_preview_shows_up_to_eight_episodes_by_default(small_dataset, tmp_path):
+    """preview draws one row per episode: all of a small dataset's (3 here), at most 8."""
+    from PIL import Image
+
+    assert main(["preview", str(small_dataset), "--out", str(tmp_path / "pv")]) == 0
+    one = tmp_path / "one"
+    assert main(["preview", str(small_dataset), "--out", str(one), "--episodes", "1"]) == 0
+    rows = (
+        Image.open(tmp_path / "pv" / "contact_sheet.png").height
+        / Image.open(one / "contact_sheet.png").height
+    )
+    assert rows == 3
 
 
 def test_envs_lists_the_registered_ids(capsys):

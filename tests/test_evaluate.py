@@ -52,30 +52,57 @@ def test_run_writes_the_documented_results(first_frame_run):
 
 
 def test_rerun_resumes_and_reuses_cached_videos(first_frame_run):
-    """A re-run does nothing; without the records it rescores from the cache; --force regenerates."""
+    """A re-run does nothing; without the records it rescores from the cache; --force redoes everything."""
     import shutil
 
     from d2a_bench.evaluation.runner import SHARDS_DIR
 
-    out, _ = first_frame_run
+    out, first = first_frame_run
     again = evaluate("first-frame", out, env_id="D2A-PickPlace-v0", episodes=2, seed=SEED, progress=False)
-    assert [c["seed"] for c in again["cases"]] == [SEED, SEED + 1]  # nothing re-run
+    assert again["cases"] == first["cases"]  # nothing re-run
+    assert again["timing"]["runs"] == 2 and again["timing"]["wall_s_all_runs"] > again["timing"]["wall_s"]
+    assert "over 2 runs" in (out / "results.md").read_text()
     shutil.rmtree(out / SHARDS_DIR)
     cached = evaluate("first-frame", out, env_id="D2A-PickPlace-v0", episodes=1, seed=SEED, progress=False)
     assert cached["cases"][0]["cached_video"] is True
-    shutil.rmtree(out / SHARDS_DIR)
     forced = evaluate(
-        "first-frame", out, env_id="D2A-PickPlace-v0", episodes=1, seed=SEED, force=True, progress=False
+        "first-frame", out, env_id="D2A-PickPlace-v0", episodes=2, seed=SEED, force=True, progress=False
     )
-    assert forced["cases"][0]["cached_video"] is False
+    assert [c["cached_video"] for c in forced["cases"]] == [False, False]  # regenerated and rescored
+    records = [line for f in (out / SHARDS_DIR).iterdir() for line in f.read_text().splitlines()]
+    assert len(records) == 2  # one record a case, the old ones gone
 
 
 def test_another_method_cannot_reuse_a_results_folder(first_frame_run, tmp_path):
     from d2a_bench.errors import DatasetError
 
     out, _ = first_frame_run
-    with pytest.raises(DatasetError, match="method"):
+    with pytest.raises(DatasetError, match="holds an evaluation with another method"):
         evaluate("oracle", out, env_id="D2A-PickPlace-v0", episodes=1, seed=SEED, progress=False)
+
+
+ALL_SUCCEED_SEED = 7_345_200
+"""Seeds whose oracle replays all succeed (measured: 4 of 4 from here)."""
+
+
+def test_every_case_succeeding_or_failing_is_reported(first_frame_run, tmp_path):
+    """At 100 % and at 0 % the run writes its plot and table, and report merges both."""
+    doc = evaluate(
+        "oracle",
+        tmp_path / "oracle",
+        env_id="D2A-PickPlace-v0",
+        episodes=2,
+        seed=ALL_SUCCEED_SEED,
+        progress=False,
+    )
+    assert doc["success_rate"] == 1.0 and doc["success_ci95"][1] == 1.0
+    assert doc["failure_reasons"] == {}
+    assert "no failures" in (tmp_path / "oracle" / "results.md").read_text()
+    assert (tmp_path / "oracle" / "results.png").stat().st_size > 1000
+    ff_out, ff = first_frame_run
+    assert ff["success_rate"] == 0.0 and "success" not in ff["failure_reasons"]
+    merge_report([tmp_path / "oracle", ff_out], tmp_path / "report")
+    assert (tmp_path / "report" / "report.png").stat().st_size > 1000
 
 
 def test_external_videos_with_a_bad_case_record_its_error(tmp_path):
@@ -173,3 +200,85 @@ def test_check_fails_when_a_bound_is_broken(tmp_path, capsys):
     assert "first-frame" in out and "BROKEN" in out and "min_success 1.000" in out
     bench.write_text(bench.read_text().replace("{min_success: 1.0}", "{max_success: 0.0}"))
     assert main(["check", "--suite", "tiny", "--benchmarks", str(bench), "--out", str(tmp_path / "c")]) == 0
+
+
+@pytest.fixture(scope="module")
+def exported_with_videos(tmp_path_factory):
+    """Two exported cases with a static video (the first frame repeated) written into each case folder."""
+    from d2a_bench.cases.export import export_cases
+    from d2a_bench.cases.io import read_case
+    from d2a_bench.video import write_mp4
+
+    root = tmp_path_factory.mktemp("external") / "cases"
+    export_cases("D2A-PickPlace-v0", 2, SEED, root, progress=False)
+    for name in ("case_0000", "case_0001"):
+        case = read_case(root / name)
+        write_mp4(root / name / "rgb.mp4", np.repeat(case.first_rgb[None], case.n_frames, 0), case.fps)
+    return root
+
+
+def test_external_videos_are_scored_against_their_own_cases(exported_with_videos, tmp_path, caplog):
+    """Without --suite/--episodes the cases come from the videos' cases.json; other cases are refused."""
+    import shutil
+
+    doc = evaluate(
+        "external", tmp_path / "r", method_options={"videos": str(exported_with_videos)}, progress=False
+    )
+    assert doc["seeds"] == [SEED, SEED + 1] and doc["n_errors"] == 0
+    with pytest.raises(InvalidArgumentError, match=rf"seeds {SEED}\.\.{SEED + 1}.*seeds 0\.\.1"):
+        evaluate(
+            "external",
+            tmp_path / "other",
+            episodes=2,
+            seed=0,
+            method_options={"videos": str(exported_with_videos)},
+            progress=False,
+        )
+    loose = tmp_path / "loose"  # the videos without their cases.json: scored as asked, with a warning
+    for name in ("case_0000", "case_0001"):
+        (loose / name).mkdir(parents=True)
+        shutil.copy(exported_with_videos / name / "rgb.mp4", loose / name / "rgb.mp4")
+    with pytest.raises(InvalidArgumentError, match="--episodes"):
+        evaluate("external", tmp_path / "l", method_options={"videos": str(loose)}, progress=False)
+    evaluate(
+        "external",
+        tmp_path / "l",
+        episodes=1,
+        seed=SEED,
+        method_options={"videos": str(loose)},
+        progress=False,
+    )
+    assert "no cases.json" in caplog.text
+
+
+def test_changed_external_videos_are_scored_again(exported_with_videos, tmp_path):
+    """A video truncated or deleted after a run is scored again on the next, never kept from before."""
+    import shutil
+
+    from d2a_bench.video import read_mp4, write_mp4
+
+    videos = tmp_path / "videos"
+    shutil.copytree(exported_with_videos, videos)
+    options = {"videos": str(videos)}
+    first = evaluate("external", tmp_path / "r", method_options=options, progress=False)
+    assert first["n_errors"] == 0
+    write_mp4(videos / "case_0000" / "rgb.mp4", read_mp4(videos / "case_0000" / "rgb.mp4")[:10], 8.0)
+    (videos / "case_0001" / "rgb.mp4").unlink()
+    again = evaluate("external", tmp_path / "r", method_options=options, progress=False)
+    errors = [c["error"] for c in again["cases"]]
+    assert "(10, 128, 128, 3)" in errors[0] and "no video" in errors[1]
+    assert again["n_errors"] == 2
+
+
+def test_format_md_command_works_as_written(exported_with_videos, tmp_path, capsys):
+    """The evaluate command FORMAT.md gives scores videos written into the case folders."""
+    import re
+    import shlex
+
+    doc = (exported_with_videos / "FORMAT.md").read_text()
+    command = re.search(r"^(d2a-bench evaluate .*)$", doc, re.M)
+    assert command is not None
+    argv = shlex.split(command.group(1).replace("VIDEOS", str(exported_with_videos)))
+    argv = [str(tmp_path / "results") if a == "RESULTS" else a for a in argv]
+    assert main(argv[1:]) == 0
+    assert json.loads((tmp_path / "results" / "results.json").read_text())["n_cases"] == 2

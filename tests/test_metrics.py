@@ -30,6 +30,15 @@ def test_wilson_interval_matches_known_values():
         wilson_interval(3, 2)
 
 
+@pytest.mark.parametrize("n", [1, 4, 10, 100, 1000])
+def test_wilson_interval_contains_the_rate_with_exact_ends(n):
+    """Every interval holds its rate; all successes reach exactly 1, none exactly 0."""
+    for k in range(n + 1):
+        low, high = wilson_interval(k, n)
+        assert 0.0 <= low <= k / n <= high <= 1.0
+    assert wilson_interval(n, n)[1] == 1.0 and wilson_interval(0, n)[0] == 0.0
+
+
 def test_trajectory_l1_is_mean_of_abs_dx_plus_abs_dy():
     ref = np.array([[0.0, 0.0, 0.5], [10.0, 10.0, 0.5]])
     obs = np.array([[1.0, 2.0], [10.0, 7.0]])

@@ -15,7 +15,9 @@ PROMPT_CONVENTIONS = (
     "origin at the top-left corner, x right, y down, rounded to whole pixels: blue = the gripper, "
     "red = the object's start, green = its destination"
 )
-DEPTH_PNG_CONVENTIONS = "16-bit PNG, planar metric depth in millimetres (0 = no value)"
+DEPTH_PNG_CONVENTIONS = (
+    "16-bit PNG, planar metric depth in millimetres (65535 = no geometry seen, as in every depth file)"
+)
 
 
 def case_dirname(index: int) -> str:
@@ -48,8 +50,18 @@ Conventions: {TRAJECTORY_CONVENTIONS}. Prompt: {PROMPT_CONVENTIONS}.
 
 ## What a method returns, per case
 
-Write your videos into a folder that mirrors the case ids, then run
-`d2a-bench evaluate --method external --videos THAT_FOLDER`:
+Write each case's video into its case folder here, or into a folder of your own with one
+sub-folder per case id and a copy of this folder's `cases.json` (it ties the videos to
+their scenes: the harness replays each case in its own seed, and refuses to score the
+videos against other cases). Then score them:
+
+```
+d2a-bench evaluate --method external --videos VIDEOS --out RESULTS
+```
+
+where VIDEOS is that folder (this one, or yours) and RESULTS a new folder for the results.
+The cases come from `VIDEOS/cases.json`; a re-run scores again only the cases whose videos
+changed, `--force` all of them.
 
 | file | content |
 |---|---|

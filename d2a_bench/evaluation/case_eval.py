@@ -76,12 +76,15 @@ class Generation:
         generate_s: Seconds spent obtaining it (generating, or reading the cache).
         folder: Its cache folder's name under the cache root (None: not cached, e.g. ``external``).
         error: Why there is no video (the method raised, the video was malformed).
+        inputs: The method's :meth:`~d2a_bench.methods.base.VideoGenerator.inputs_digest`
+            for the case, taken before reading them (``external``: its video files).
     """
 
     cached: bool = False
     generate_s: float = 0.0
     folder: str | None = None
     error: str | None = None
+    inputs: str | None = None
 
 
 def obtain_video(
@@ -94,11 +97,13 @@ def obtain_video(
     videos of methods that are not ``cacheable`` (``external``) are read where they are.
     """
     start = time.perf_counter()
+    inputs = None
     try:
+        inputs = method.inputs_digest(case.case_id)
         if not method.cacheable:
             video = method.generate(case)
             video.check(case)
-            return video, Generation(generate_s=time.perf_counter() - start)
+            return video, Generation(generate_s=time.perf_counter() - start, inputs=inputs)
         name = f"{case.case_id}-{cache_key(method, case, seed)}"
         folder = cache_root / name
         hit = (folder / "rgb.mp4").is_file() and not force
@@ -116,10 +121,10 @@ def obtain_video(
         video = _read_cached(folder)
         video.check(case)
     except (MethodError, D2AError, OSError, ValueError) as exc:
-        return None, Generation(error=f"{type(exc).__name__}: {exc}")
+        return None, Generation(error=f"{type(exc).__name__}: {exc}", inputs=inputs)
     except Exception as exc:  # a plugin's own bug must not end the run
-        return None, Generation(error=f"{method.name} raised {type(exc).__name__}: {exc}")
-    return video, Generation(hit, elapsed, name)
+        return None, Generation(error=f"{method.name} raised {type(exc).__name__}: {exc}", inputs=inputs)
+    return video, Generation(hit, elapsed, name, inputs=inputs)
 
 
 def read_generated(case: Case, cache_root: Path, generation: Generation) -> Video | None:
@@ -175,6 +180,7 @@ def score_case(
         "reason": None,
         "error": None,
         "traj_l1_px": None,
+        "inputs_digest": generation.inputs,
         "timing_s": {},
     }
     if video is None:

@@ -57,6 +57,8 @@ def summarise(
     config: dict[str, Any],
     *,
     wall_s: float,
+    wall_s_all_runs: float | None = None,
+    n_runs: int = 1,
     workers: int | None,
     versions: dict[str, str],
     executor: dict[str, Any] | None = None,
@@ -65,14 +67,16 @@ def summarise(
     """The ``results.json`` document of one run (DESIGN.md's fields, and more).
 
     Everything about how the run went (wall time, executor, workers, shard size,
-    per-case seconds) is under ``timing`` and the cases' ``timing_s``
+    per-case seconds; ``wall_s`` is this run's, ``wall_s_all_runs`` that of every run that
+    scored cases into the folder) is under ``timing`` and the cases' ``timing_s``
     (:data:`RUN_FIELDS`); the rest depends only on the method, the cases and the
     versions, whichever executor ran them.
     """
     n = len(cases)
     wins = sum(bool(c["success"]) for c in cases)
     low, high = wilson_interval(wins, n)
-    reasons = Counter(c["reason"] or "success" for c in cases)
+    # Why the failed cases failed; successes are counted by success_rate, not here.
+    reasons = Counter(c["reason"] or "unknown" for c in cases if not c["success"])
     timing: dict[str, float] = {}
     for stage in ("case", "generate", "policy", "replay", "metrics"):
         values = [c["timing_s"][stage] for c in cases if stage in c.get("timing_s", {})]
@@ -101,6 +105,8 @@ def summarise(
         "seeds": [c["seed"] for c in cases],
         "timing": {
             "wall_s": wall_s,
+            "wall_s_all_runs": wall_s if wall_s_all_runs is None else wall_s_all_runs,
+            "runs": n_runs,
             "workers": workers,
             **(executor or {"executor": "local"}),
             "shard_size": shard_size,
@@ -158,40 +164,64 @@ def results_markdown(runs: list[dict[str, Any]]) -> str:
     lines += [table_row(r) for r in runs]
     lines += ["", "Failure reasons:", ""]
     for r in runs:
-        reasons = ", ".join(f"{k} {v}" for k, v in r["failure_reasons"].items())
+        reasons = ", ".join(f"{k} {v}" for k, v in r["failure_reasons"].items()) or "no failures"
         t = r["timing"]
         per = ", ".join(f"{k} {v:.2f} s" for k, v in t["mean_per_case_s"].items())
         workers = "the cluster's workers" if t["workers"] is None else f"{t['workers']} worker(s)"
+        n_runs = t.get("runs", 1)
+        wall = f"{t['wall_s']:.0f} s" + (
+            f" (this run; {t['wall_s_all_runs']:.0f} s over {n_runs} runs)" if n_runs > 1 else ""
+        )
         lines.append(
-            f"- {r['method_label']}: {reasons}. Wall time {t['wall_s']:.0f} s on {workers} "
+            f"- {r['method_label']}: {reasons}. Wall time {wall} on {workers} "
             f"({t.get('executor', 'local')} executor); per case: {per}."
         )
     return "\n".join(lines) + "\n" + _NOTES
 
 
 def plot(runs: list[dict[str, Any]], path: Path) -> None:
-    """Success rate with its 95 % interval, and trajectory error, one bar per run."""
+    """Success rate with its 95 % interval, and trajectory error, one bar per run.
+
+    Every rate gets a marker and its interval, so a 0 % run is visible; labels are
+    wrapped and the layout made to fit them (constrained layout, not tight_layout).
+    """
+    import textwrap
+
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    labels = [r["method_label"].split(" (")[0] for r in runs]
+    labels = [textwrap.fill(r["method_label"].split(" (")[0], 18) for r in runs]
     rate = np.array([100 * r["success_rate"] for r in runs])
     ci = np.array([[100 * r["success_ci95"][0], 100 * r["success_ci95"][1]] for r in runs])
-    traj = [r["traj_l1_px"] if r["traj_l1_px"] is not None else 0.0 for r in runs]
-    fig, (a, b) = plt.subplots(1, 2, figsize=(4 + 1.2 * len(runs), 3.2))
+    yerr = np.clip([rate - ci[:, 0], ci[:, 1] - rate], 0.0, None)  # never negative (rounding)
+    traj = np.array([np.nan if r["traj_l1_px"] is None else r["traj_l1_px"] for r in runs])
+    fig, (a, b) = plt.subplots(1, 2, figsize=(3.2 + 2.2 * len(runs), 3.6), layout="constrained")
     x = np.arange(len(runs))
-    a.bar(x, rate, yerr=[rate - ci[:, 0], ci[:, 1] - rate], capsize=4, color="#4c72b0")
-    a.set_xticks(x, labels, rotation=20, ha="right")
+    a.bar(x, rate, color="#4c72b0")
+    a.errorbar(x, rate, yerr=yerr, fmt="o", color="black", markersize=4, capsize=4)
+    for xi, value in zip(x, rate, strict=True):
+        a.annotate(f"{value:.0f} %", (xi, value), textcoords="offset points", xytext=(6, 3), fontsize=8)
+    a.set_xticks(x, labels, fontsize=8)
     a.set_ylabel("success [%]")
-    a.set_ylim(0, 100)
-    a.set_title("success (95 % Wilson CI)")
-    b.bar(x, traj, color="#dd8452")
-    b.set_xticks(x, labels, rotation=20, ha="right")
+    a.set_ylim(-4, 104)
+    a.set_title("success (95 % Wilson CI)", fontsize=10)
+    b.bar(x, np.nan_to_num(traj), color="#dd8452")
+    for xi, value in zip(x, traj, strict=True):
+        text = "n/a" if np.isnan(value) else f"{value:.1f}"
+        b.annotate(
+            text,
+            (xi, np.nan_to_num(value)),
+            textcoords="offset points",
+            xytext=(0, 3),
+            ha="center",
+            fontsize=8,
+        )
+    b.set_xticks(x, labels, fontsize=8)
     b.set_ylabel("trajectory L1 [px]")
-    b.set_title("object trajectory error")
-    fig.tight_layout()
+    b.set_ylim(0, max(1.0, float(np.nanmax(traj, initial=0.0))) * 1.15)
+    b.set_title("object trajectory error", fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)
 

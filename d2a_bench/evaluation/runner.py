@@ -17,26 +17,32 @@ cache, so the records are the same.
 
 from __future__ import annotations
 
-import json
+import logging
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from d2a_bench.cases.layout import case_dirname
 from d2a_bench.checks import check_count
 from d2a_bench.errors import D2AError, InvalidArgumentError
 from d2a_bench.evaluation.case_eval import VIDEO_CACHE, Generation, obtain_video, read_generated, score_case
+from d2a_bench.evaluation.records import (
+    SHARDS_DIR,
+    RunClock,
+    finished_records,
+    forget_records,
+    write_shard_records,
+)
 from d2a_bench.evaluation.report import SCHEMA, summarise, write_outputs
 from d2a_bench.executors import ExecutorLike, Job, Shard, Stage, owned, plan_shards, worker_state
 from d2a_bench.methods.base import Video
 from d2a_bench.methods.registry import make_method
-from d2a_bench.outdir import claim, remove_stale_temporaries, write_text_atomically
+from d2a_bench.outdir import claim, remove_stale_temporaries
 from d2a_bench.replay import ReplayConfig
 from d2a_bench.versions import versions
 
 IDENTITY_FILE = "evaluation.json"
-SHARDS_DIR = "shards"
-LEGACY_CASES_FILE = "cases.jsonl"
-"""Where runs of d2a-bench 0.1 before executors kept their records (read on resume)."""
 SIDE_BY_SIDE_CASES = 4
 """How many of the first cases get a side-by-side picture."""
 TORCH_THREADS = 1
@@ -44,6 +50,8 @@ TORCH_THREADS = 1
 
 DEFAULT_REPLAY = ReplayConfig(smoothing_frames=3)
 """The evaluator's replay: a 3-frame moving average over the predicted joints."""
+
+log = logging.getLogger(__name__)
 
 
 def _load_policies(choice: str | None, outputs_depth: bool) -> dict[str, Any]:
@@ -67,7 +75,7 @@ def _case(index: int) -> tuple[int, Any, Any, float]:
     seed = state["args"]["base_seed"] + index
     start = time.perf_counter()
     episode = record_episode(state["env"], seed, state["expert"])
-    case, _ = case_from_episode(episode, f"case_{index:04d}")
+    case, _ = case_from_episode(episode, case_dirname(index))
     return seed, episode, case, time.perf_counter() - start
 
 
@@ -107,10 +115,7 @@ def _score_stage(shard: Shard, generated: dict[int, Generation] | None = None) -
         state["consistency"] = consistency_backends()
     root = Path(args["root"])
     records = [_score_one(index, root, (generated or {}).get(index)) for index in shard.indices]
-    (root / SHARDS_DIR).mkdir(exist_ok=True)
-    write_text_atomically(
-        root / SHARDS_DIR / f"cases-{shard.label}.jsonl", "".join(json.dumps(r) + "\n" for r in records)
-    )
+    write_shard_records(root, shard.label, records)
     return records
 
 
@@ -127,7 +132,7 @@ def _score_one(index: int, root: Path, generation: Generation | None) -> dict[st
         try:
             video = read_generated(case, cache, generation)
         except (D2AError, OSError, ValueError) as exc:
-            video, generation = None, Generation(error=f"{type(exc).__name__}: {exc}")
+            video, generation = None, replace(generation, error=f"{type(exc).__name__}: {exc}")
     scored = score_case(
         index,
         seed,
@@ -170,13 +175,42 @@ def _replay_frames(env: Any, seed: int, joints: Any, commands: Any) -> Any:
     return np.stack(frames)
 
 
+def _resolve_cases(
+    probe: Any, env_id: str | None, episodes: int | None, seed: int | None, suite: str | None
+) -> tuple[str, int, int, str | None]:
+    """(env id, episodes, seed, suite) of the run: as asked, or the method's own cases when none are."""
+    from d2a_bench.registration import DEFAULT_ENV_ID
+
+    bound = probe.bound_cases()
+    if episodes is None:
+        if bound is None:
+            raise InvalidArgumentError("give --suite NAME or --episodes N [--seed S]")
+        if env_id is not None and env_id != bound.env_id:
+            raise InvalidArgumentError(
+                f"--env {env_id} differs from the env of the method's cases ({bound.describe()}, "
+                f"{bound.source}); drop --env"
+            )
+        return bound.env_id, bound.n_cases, bound.base_seed, bound.suite
+    env_id = env_id or DEFAULT_ENV_ID
+    seed = 0 if seed is None else seed
+    if bound is not None:
+        bound.check_request(env_id, episodes, seed, f"the outputs of method {probe.name!r}")
+    elif not probe.cacheable:
+        log.warning(
+            "d2a-bench evaluate: %s: no cases.json beside the videos, so they cannot be checked against "
+            "the cases asked for; copy the cases.json that export-cases wrote into the videos folder",
+            probe.label or probe.name,
+        )
+    return env_id, episodes, seed, suite
+
+
 def evaluate(
     method: str,
     out: Path,
     *,
-    env_id: str,
-    episodes: int,
-    seed: int,
+    env_id: str | None = None,
+    episodes: int | None = None,
+    seed: int | None = None,
     suite: str | None = None,
     method_options: dict[str, Any] | None = None,
     policy: str | None = None,
@@ -190,7 +224,17 @@ def evaluate(
 ) -> dict[str, Any]:
     """Evaluates ``method`` on cases ``0 .. episodes-1`` (seeds ``seed + i``) and writes ``out``.
 
+    A re-run resumes: a case already scored is kept unless what was scored has
+    changed (the method's :meth:`~d2a_bench.methods.base.VideoGenerator.inputs_digest`,
+    e.g. an external video file edited or deleted), which scores it again.
+
     Args:
+        env_id: The env of the cases (default ``D2A-PickPlace-v0``).
+        episodes: Number of cases. None takes the cases the method's outputs were made
+            for (``external`` with a ``cases.json`` beside its videos); a method bound to
+            cases refuses others.
+        seed: Case ``i`` replays seed ``seed + i`` (default 0).
+        force: Generate every video again and score every case again.
         workers: Local worker processes (when no ``executor`` is given).
         executor: Where the shards run: an executor, a factory of one, or None for a local
             pool of ``workers`` (see :data:`d2a_bench.executors.ExecutorLike`).
@@ -204,8 +248,6 @@ def evaluate(
     Returns:
         The content of ``out/results.json``.
     """
-    check_count("--episodes", episodes)
-    check_count("--seed", seed, minimum=0)
     check_count("--workers", workers)
     if shard_size is not None:
         check_count("--shard-size", shard_size)
@@ -213,29 +255,41 @@ def evaluate(
         raise InvalidArgumentError(f"--generation-gpus must be >= 0, got {generation_gpus!r}")
     options = dict(method_options or {})
     probe = make_method(method, **options)  # fails fast on an unknown method or bad options
-    if policy is not None and policy == "rgbd" and not probe.outputs_depth:
-        raise InvalidArgumentError(
-            f"method {method!r} outputs no depth; it can only be scored with --policy rgb"
-        )
-    config = {
-        "method": method,
-        "method_config": probe.config(),
-        "method_label": probe.label or method,
-        "outputs_depth": probe.outputs_depth,
-        "env_id": env_id,
-        "base_seed": seed,
-        "suite": suite,
-        "policy": policy,
-        "replay": replay_config.to_dict(),
-    }
-    probe_cacheable = probe.cacheable
-    probe.close()
-    _load_policies(policy, bool(config["outputs_depth"]))  # a missing or broken checkpoint fails here
-    out = Path(out)
-    claim(out, IDENTITY_FILE, {"schema": SCHEMA, **config}, "evaluation")
-    done = _finished(out)
+    try:
+        env_id, episodes, seed, suite = _resolve_cases(probe, env_id, episodes, seed, suite)
+        check_count("--episodes", episodes)
+        check_count("--seed", seed, minimum=0)
+        if policy is not None and policy == "rgbd" and not probe.outputs_depth:
+            raise InvalidArgumentError(
+                f"method {method!r} outputs no depth; it can only be scored with --policy rgb"
+            )
+        config = {
+            "method": method,
+            "method_config": probe.config(),
+            "method_label": probe.label or method,
+            "outputs_depth": probe.outputs_depth,
+            "env_id": env_id,
+            "base_seed": seed,
+            "suite": suite,
+            "policy": policy,
+            "replay": replay_config.to_dict(),
+        }
+        _load_policies(policy, bool(config["outputs_depth"]))  # a missing or broken checkpoint fails here
+        out = Path(out)
+        claim(out, IDENTITY_FILE, {"schema": SCHEMA, **config}, "evaluation")
+        done = {} if force else finished_records(out)
+        # A case whose inputs changed since it was scored (an edited or deleted video) is scored again.
+        done = {
+            i: r
+            for i, r in done.items()
+            if i < episodes and r.get("inputs_digest") == probe.inputs_digest(case_dirname(i))
+        }
+        probe_cacheable = probe.cacheable
+    finally:
+        probe.close()
     todo = [i for i in range(episodes) if i not in done]
-    started = time.perf_counter()
+    forget_records(out, todo)  # one record a case: the old ones of cases scored again go
+    clock = RunClock(out)
     args = {
         "root": str(out),
         "base_seed": seed,
@@ -246,13 +300,14 @@ def evaluate(
         "replay": replay_config.to_dict(),
         "force": force,
     }
-    wins = sum(bool(r["success"]) for r in done.values())
-    counted = len(done)
+    wins = sum(bool(done[i]["success"]) for i in range(episodes) if i in done)
+    counted = episodes - len(todo)
 
     def postfix(records: list[dict[str, Any]]) -> str:
         nonlocal wins, counted
         wins += sum(bool(r["success"]) for r in records)
         counted += len(records)
+        clock.tick(len(records))
         return f"success {wins}/{counted} ({100 * wins / counted:.0f} %)"
 
     with owned(executor, workers) as runner:
@@ -271,12 +326,14 @@ def evaluate(
         ran = runner.describe()
     for folder in (out, out / SHARDS_DIR, out / VIDEO_CACHE, out / "side_by_side"):
         remove_stale_temporaries(folder)  # what killed writers left; every writer has finished
-    wall_s = time.perf_counter() - started
+    clock.tick()
     cases = [done[i] for i in range(episodes)]
     results_doc = summarise(
         cases,
         config,
-        wall_s=wall_s,
+        wall_s=clock.elapsed_s(),
+        wall_s_all_runs=clock.total_s(),
+        n_runs=clock.n_runs,
         workers=ran.pop("workers", None),
         versions=versions(),
         executor=ran,
@@ -284,18 +341,3 @@ def evaluate(
     )
     write_outputs(out, results_doc)
     return results_doc
-
-
-def _finished(out: Path) -> dict[int, dict[str, Any]]:
-    """Records already on disk: every shard file, and the log of runs made before shards."""
-    done: dict[int, dict[str, Any]] = {}
-    for path in [out / LEGACY_CASES_FILE, *sorted((out / SHARDS_DIR).glob("cases-*.jsonl"))]:
-        if not path.is_file():
-            continue
-        for line in path.read_text().splitlines():
-            try:
-                record = json.loads(line)
-                done[int(record["index"])] = record
-            except (ValueError, KeyError):
-                continue  # a line cut short by a killed run
-    return done

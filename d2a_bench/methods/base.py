@@ -21,6 +21,7 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import NDArray
 
+from d2a_bench.cases.index import CaseSet
 from d2a_bench.conditioning.case import Case
 from d2a_bench.errors import D2AError
 
@@ -71,6 +72,22 @@ class VideoGenerator(abc.ABC):
 
     def config(self) -> dict[str, Any]:
         return {}
+
+    def inputs_digest(self, case_id: str) -> str | None:
+        """A hash of what the method reads for this case beyond :meth:`config` (None: nothing).
+
+        ``external`` hashes the case's video files. The evaluator stores it with each
+        scored case and scores the case again when it changes, so results never
+        outlive the videos they were computed from.
+        """
+        return None
+
+    def bound_cases(self) -> CaseSet | None:
+        """The cases this method's outputs were made for, when it knows them (None: any cases).
+
+        The evaluator refuses other cases, and takes these when none are asked for.
+        """
+        return None
 
     @abc.abstractmethod
     def generate(self, case: Case, truth: Video | None = None) -> Video:

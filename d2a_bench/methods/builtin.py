@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from d2a_bench.cases.index import CaseSet
 from d2a_bench.conditioning.case import Case
 from d2a_bench.errors import D2AError, InvalidArgumentError
 from d2a_bench.methods.base import MethodError, Video, VideoGenerator
@@ -45,6 +46,15 @@ class FirstFrame(VideoGenerator):
         )
 
 
+def external_video_files(folder: Path) -> list[Path]:
+    """The files of one case's video that :func:`read_external_video` reads (FORMAT.md's layout)."""
+    files = [folder / "rgb.mp4", folder / "depth.npz"]
+    files = [f for f in files if f.is_file()]
+    if not (folder / "depth.npz").is_file() and (folder / "depth").is_dir():
+        files += sorted((folder / "depth").glob("*.png"))
+    return files
+
+
 def read_external_video(folder: Path) -> Video:
     """A method's output for one case, laid out as ``export-cases`` documents (FORMAT.md)."""
     from d2a_bench.cases.io import read_png
@@ -58,7 +68,7 @@ def read_external_video(folder: Path) -> Video:
     except D2AError as exc:
         raise MethodError(str(exc)) from exc
     depth: np.ndarray | None = None
-    npz, pngs = folder / "depth.npz", folder / "depth"
+    npz = folder / "depth.npz"
     try:
         if npz.is_file():
             with np.load(npz) as data:
@@ -68,10 +78,10 @@ def read_external_video(folder: Path) -> Video:
                     depth = data["depth_mm"].astype(np.float32) / 1000.0
                 else:
                     raise MethodError(f"{npz} has neither a depth_m nor a depth_mm array")
-        elif pngs.is_dir():
-            files = sorted(pngs.glob("*.png"))
-            if files:
-                depth = np.stack([read_png(f) for f in files]).astype(np.float32) / 1000.0
+        else:
+            pngs = [f for f in external_video_files(folder) if f.suffix == ".png"]
+            if pngs:
+                depth = np.stack([read_png(f) for f in pngs]).astype(np.float32) / 1000.0
     except (OSError, ValueError) as exc:
         raise MethodError(f"cannot read the depth video in {folder} ({exc})") from exc
     return Video(rgb=rgb, depth_m=depth)
@@ -80,8 +90,10 @@ def read_external_video(folder: Path) -> Video:
 class External(VideoGenerator):
     """Videos someone else generated, read from ``videos/<case_id>/`` (see ``export-cases``' FORMAT.md).
 
-    Whether it has depth is decided per run: ``outputs_depth`` is true when the
-    first case folder holds a depth video. Option ``label`` names the row.
+    Whether it has depth is decided per run: ``outputs_depth`` is true when any
+    case folder holds a depth video. Option ``label`` names the row. A
+    ``cases.json`` in the videos folder (the one ``export-cases`` wrote, or a
+    copy) ties the videos to their cases: the evaluator refuses other cases.
     """
 
     name = "external"
@@ -90,6 +102,8 @@ class External(VideoGenerator):
     def __init__(
         self, videos: str | Path | None = None, label: str | None = None, depth: str = "auto"
     ) -> None:
+        from d2a_bench.cases.index import read_case_set
+
         if videos is None:
             raise InvalidArgumentError("--method external needs --videos DIR (one folder per case id)")
         self.videos = Path(videos)
@@ -109,9 +123,19 @@ class External(VideoGenerator):
             )
         self.outputs_depth = depth == "yes"  # type: ignore[misc]
         self.label = label or f"external ({self.videos.name})"  # type: ignore[misc]
+        self.cases = read_case_set(self.videos)
 
     def config(self) -> dict[str, Any]:
         return {"videos": str(self.videos.resolve()), "depth": self.outputs_depth}
+
+    def inputs_digest(self, case_id: str) -> str:
+        from d2a_bench.digests import files_digest
+
+        folder = self.videos / case_id
+        return files_digest(folder, external_video_files(folder))
+
+    def bound_cases(self) -> CaseSet | None:
+        return self.cases
 
     def generate(self, case: Case, truth: Video | None = None) -> Video:
         video = read_external_video(self.videos / case.case_id)
