@@ -61,6 +61,9 @@ def policy_gradients(data: Path, out: Path) -> None:
         loss.backward()
         if workers.is_main:
             torch.save({n: p.grad for n, p in model.named_parameters() if p.grad is not None}, out)
+        # As the trainers do: nobody leaves the group while another rank still works in it
+        # (a rank destroying it early aborted the other ~1 run in 15 before).
+        workers.barrier()
     finally:
         distributed.stop(workers)
 
