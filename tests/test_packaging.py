@@ -83,3 +83,25 @@ def test_wheel_installs_and_runs_outside_the_checkout(tmp_path: Path):
     module, envs, shape = run.stdout.split("\n")[:3]
     assert module.startswith(str(target)) and envs.startswith(str(target))
     assert shape == "(128, 128, 3)"
+
+
+def test_the_repository_tracks_no_work_checkpoints_or_big_files():
+    """checkpoints/work/ (resumable training state) stays out of git; no tracked file reaches 20 MB."""
+    import shutil
+
+    import pytest
+
+    if shutil.which("git") is None or not (REPO / ".git").exists():
+        pytest.skip("not a git checkout")
+    listed = subprocess.run(["git", "ls-files", "-z"], capture_output=True, cwd=REPO, check=True)
+    tracked = [name for name in listed.stdout.decode().split("\0") if name]
+    assert tracked and not [name for name in tracked if name.startswith("checkpoints/work/")]
+    big = [n for n in tracked if (REPO / n).is_file() and (REPO / n).stat().st_size >= 20 * 2**20]
+    assert big == []
+    ignored = subprocess.run(
+        ["git", "check-ignore", "data/x", "runs/x", "checkpoints/work/x"],
+        capture_output=True,
+        text=True,
+        cwd=REPO,
+    )
+    assert ignored.stdout.split() == ["data/x", "runs/x", "checkpoints/work/x"]
