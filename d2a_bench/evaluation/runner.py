@@ -133,6 +133,7 @@ def _score_one(index: int, root: Path, generation: Generation | None) -> dict[st
             video = read_generated(case, cache, generation)
         except (D2AError, OSError, ValueError) as exc:
             video, generation = None, replace(generation, error=f"{type(exc).__name__}: {exc}")
+    replay_config = ReplayConfig(**args["replay"])
     scored = score_case(
         index,
         seed,
@@ -143,36 +144,20 @@ def _score_one(index: int, root: Path, generation: Generation | None) -> dict[st
         state["policies"],
         args["policy"],
         state["env"],
-        ReplayConfig(**args["replay"]),
+        replay_config,
         state["consistency"],
     )
     record = scored.record
     record["timing_s"]["case"] = setup_s
     if index < SIDE_BY_SIDE_CASES and scored.video is not None and scored.outcome is not None:
-        from d2a_bench.evaluation.pictures import side_by_side
+        assert scored.joints is not None  # set with the outcome
+        from d2a_bench.evaluation.pictures import replay_frames, side_by_side
 
-        replay_frames = _replay_frames(state["env"], seed, scored.joints, scored.outcome.gripper_commands)
-        side_by_side(root / "side_by_side" / f"{case.case_id}.gif", case, scored.video, replay_frames)
+        frames = replay_frames(
+            state["env"], seed, scored.joints, scored.outcome.gripper_commands, replay_config.smoothing_frames
+        )
+        side_by_side(root / "side_by_side" / f"{case.case_id}.gif", case, scored.video, frames)
     return record
-
-
-def _replay_frames(env: Any, seed: int, joints: Any, commands: Any) -> Any:
-    """The replay's frames, re-run for the picture (the scored replay does not render)."""
-    import numpy as np
-
-    from d2a_bench.replay import smooth
-
-    obs, _ = env.reset(seed=seed)
-    frames = [obs["rgb"]]
-    targets = smooth(joints, DEFAULT_REPLAY.smoothing_frames)[1:]
-    for target, g in zip(targets, commands, strict=False):
-        obs, _, terminated, _, _ = env.step(np.r_[target, g].astype(np.float32))
-        frames.append(obs["rgb"])
-        if terminated:
-            break
-    while len(frames) < len(joints):
-        frames.append(frames[-1])
-    return np.stack(frames)
 
 
 def _resolve_cases(
