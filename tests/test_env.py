@@ -235,6 +235,17 @@ def test_human_render_mode_is_refused_at_construction_without_pygame(monkeypatch
         gymnasium.make(DEFAULT_ENV, render_mode="human")
 
 
+def test_human_render_mode_is_refused_at_construction_without_a_display(monkeypatch):
+    """With pygame but no display, render_mode human fails in gymnasium.make, not at reset."""
+    import gymnasium
+
+    pytest.importorskip("pygame")
+    for name in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER"):
+        monkeypatch.delenv(name, raising=False)
+    with pytest.raises(InvalidArgumentError, match="needs a display"):
+        gymnasium.make(DEFAULT_ENV, render_mode="human")
+
+
 def test_human_render_mode_shows_frames_in_a_window(monkeypatch):
     """render_mode human opens a window (SDL's dummy display here) and steps as usual."""
     import gymnasium

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from d2a_bench.errors import InvalidArgumentError
 
 SCALE = 4
-"""Window pixels per image pixel (128 px images would be tiny on a screen)."""
+"""Window pixels per pixel of a 128 px image (tiny on a screen otherwise); larger images get less."""
 
 
 class FrameWindow:
