@@ -338,3 +338,41 @@ def test_a_killed_generation_worker_leaves_a_complete_dataset(local_ray, bounded
     assert _leftovers(out) == []
     assert validate_dataset(out, progress=False).ok
     assert _tree(out) == _tree(small_dataset)
+
+
+def test_killing_the_parent_ends_its_local_workers_quietly(tmp_path):
+    """kill -9 of an evaluate with two local workers: they end with it, with no traceback or warning."""
+    import re
+    import select
+    import subprocess
+
+    env = {k: v for k, v in os.environ.items() if k != "D2A_ENVS_PATH"}
+    argv = ["evaluate", "--method", "first-frame", "--episodes", "30", "--seed", str(CASE_SEED)]
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "d2a_bench", *argv, "--workers", "2", "--out", str(tmp_path / "r")],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        env=env,
+    )
+    assert proc.stderr is not None
+    fd, seen, after = proc.stderr.fileno(), b"", b""
+    deadline = time.monotonic() + 180
+    scored_two = re.compile(rb"success \d+/(?:[2-9]|\d\d) ")  # the bar's postfix: wins/scored
+    while not scored_two.search(seen) and time.monotonic() < deadline:  # workers are busy now
+        if select.select([fd], [], [], 1.0)[0]:
+            seen += os.read(fd, 4096)
+    assert scored_two.search(seen), seen.decode(errors="replace")
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 60  # EOF: every process that shares this stderr has ended
+    while time.monotonic() < deadline:
+        if select.select([fd], [], [], 1.0)[0]:
+            chunk = os.read(fd, 4096)
+            if not chunk:
+                break
+            after += chunk
+    else:
+        pytest.fail("workers outlived their parent by a minute")
+    proc.stderr.close()
+    text = after.decode(errors="replace")
+    assert "Traceback" not in text and "leaked" not in text, text
