@@ -105,8 +105,18 @@ def _train_generator(args: argparse.Namespace) -> int:
 
     config = preset(args.config, args.variant)
     if args.width:
+        if config.backbone != "dit":
+            raise InvalidArgumentError(
+                "--width sets the DiT's width (--config paper); the tiny U-Net has its own"
+            )
         config = replace(config, dim=args.width)
-    overrides = {k: v for k, v in (("steps", args.steps), ("ae_steps", args.ae_steps)) if v is not None}
+    asked = (
+        ("steps", args.steps),
+        ("ae_steps", args.ae_steps),
+        ("val_cases", args.val_cases),
+        ("val_every", args.val_every),
+    )
+    overrides = {k: v for k, v in asked if v is not None}
     state = train_generator(
         Path(args.data),
         Path(args.out),
@@ -357,8 +367,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--variant", choices=tuple(VARIANTS), default="full", help="conditioning ablation")
     p.add_argument("--steps", type=int, help="denoiser steps (default: GeneratorTrainConfig.steps)")
     p.add_argument("--ae-steps", type=int, help="autoencoder steps (default: GeneratorTrainConfig.ae_steps)")
+    p.add_argument("--val-cases", type=int, help="validation cases sampled (default 4)")
+    p.add_argument("--val-every", type=int, help="steps between validations (default 500)")
     p.add_argument("--autoencoder-from", help="reuse this checkpoint's autoencoder (skips stage 1)")
-    p.add_argument("--width", type=int, help="override the DiT width (e.g. to try the paper config on CPU)")
+    p.add_argument("--width", type=int, help="--config paper: override the DiT width (e.g. to try it on CPU)")
     _add_device_argument(p, "train-generator")
     p.set_defaults(run=_train_generator)
 

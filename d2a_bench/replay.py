@@ -44,6 +44,10 @@ class ReplayConfig:
         return asdict(self)
 
 
+EVALUATOR_REPLAY = ReplayConfig(smoothing_frames=3)
+"""The evaluator's replay: a 3-frame moving average over the predicted joints."""
+
+
 @dataclass(frozen=True, eq=False)
 class Outcome:
     """What happened when a replay ran."""

@@ -1,4 +1,4 @@
-"""The Draw2Act generator: conditioning, the DiT, sampling, training and the ``ours`` method."""
+"""The Draw2Act generator: conditioning, both denoisers (U-Net, DiT), sampling, training, ``ours``."""
 
 from __future__ import annotations
 
@@ -18,11 +18,14 @@ from d2a_bench.generator.configuration_generator import (
     VARIANTS,
     GeneratorConfig,
     GeneratorTrainConfig,
+    UNetConfig,
     preset,
 )
 from d2a_bench.generator.data import load_videos
-from d2a_bench.generator.modeling_generator import Draw2ActDiT, FusionBlock
-from d2a_bench.generator.pipeline import Draw2ActPipeline
+from d2a_bench.generator.layers import FusionBlock
+from d2a_bench.generator.modeling_generator import Draw2ActDiT
+from d2a_bench.generator.modeling_unet import Draw2ActUNet, ObjectFusion
+from d2a_bench.generator.pipeline import Draw2ActPipeline, build_denoiser
 from d2a_bench.generator.text_encoder import OfflineTextEncoder, get_text_encoder
 from d2a_bench.generator.training import train_generator
 from d2a_bench.generator.validation import validate
@@ -36,9 +39,25 @@ DDP_TRAIN = GeneratorTrainConfig(
 )
 
 
-def small_config(variant: str = "full") -> GeneratorConfig:
+SMALL_UNET = UNetConfig(
+    widths=(8, 16),
+    blocks=1,
+    temporal_levels=(0, 1),
+    attention_levels=(1,),
+    heads=2,
+    groups=4,
+    temporal_reach=2,
+    train_window=4,
+)
+BACKBONES = ("unet", "dit")
+
+
+def small_config(variant: str = "full", backbone: str = "unet") -> GeneratorConfig:
+    """A generator small enough to train in seconds (float32, so runs compare exactly)."""
     return GeneratorConfig(
         variant=variant,
+        backbone=backbone,
+        unet=SMALL_UNET,
         autoencoder=SMALL_AE,
         dim=32,
         depth_layers=1,
@@ -46,7 +65,35 @@ def small_config(variant: str = "full") -> GeneratorConfig:
         text_dim=16,
         object_dim=8,
         sample_steps=2,
+        bf16=False,
     )
+
+
+def _inputs(
+    cfg: GeneratorConfig, batch: int = 2, frames: int | None = None
+) -> dict[str, torch.Tensor | None]:
+    """Random denoiser inputs for ``frames`` generated frames (default: the whole video)."""
+    n = frames or cfg.frames - 1
+    m = 2 if cfg.spec.depth else 1
+    size = cfg.autoencoder.latent_size
+    steps = n if cfg.backbone == "unet" else cfg.latent_frames
+    return {
+        "noisy": torch.randn(batch, m, 4, n, size, size),
+        "t": torch.tensor([10, 900][:batch]),
+        "reference": torch.randn(batch, 4, size, size),
+        "text": torch.randn(batch, 64, 16),
+        "text_valid": torch.ones(batch, 64, dtype=torch.bool),
+        "objects": torch.randn(batch, 8, steps, size, size) if cfg.spec.object_features else None,
+        "base": torch.randn(batch, m, 4, size, size),
+    }
+
+
+def _wake(model: torch.nn.Module) -> None:
+    """Random weights where the models start at zero (heads, adaLN, residual branches), to see the wiring."""
+    torch.manual_seed(0)
+    for param in model.parameters():
+        if param.dim() > 1 and not param.abs().sum():
+            torch.nn.init.normal_(param, std=0.1)
 
 
 @pytest.fixture(scope="module")
@@ -65,24 +112,81 @@ def test_fusion_block_is_the_papers_formula():
     assert torch.allclose(block(h, y), expected, atol=1e-6)
 
 
+@pytest.mark.parametrize("backbone", BACKBONES)
 @pytest.mark.parametrize("variant", list(VARIANTS))
-def test_denoiser_predicts_latents_of_every_generated_frame(variant):
-    """The DiT maps noisy (B, M, C, T, h, w) latents to the same shape, M = 2 with depth, else 1."""
-    cfg = small_config(variant)
-    model = Draw2ActDiT(cfg, text_dim=16)
-    # adaLN-Zero starts every residual branch and the head at zero, which would hide the wiring.
-    for layer in [model.out, model.ada_out[1], *(block.ada[1] for block in model.blocks)]:
-        torch.nn.init.normal_(layer.weight, std=0.1)
-    m = 2 if cfg.spec.depth else 1
-    size = cfg.autoencoder.latent_size
-    noisy = torch.randn(2, m, 4, cfg.frames - 1, size, size)
-    objects = torch.randn(2, 8, cfg.latent_frames, size, size) if cfg.spec.object_features else None
-    text, valid = torch.randn(2, 64, 16), torch.ones(2, 64, dtype=torch.bool)
-    out = model(noisy, torch.tensor([10, 900]), torch.randn(2, 4, size, size), text, valid, objects)
-    assert out.shape == noisy.shape
-    assert torch.isfinite(out).all()
-    other = model(noisy, torch.tensor([10, 900]), torch.randn(2, 4, size, size), text, valid, objects)
-    assert not torch.allclose(out, other), "the reference latent must reach the prediction"
+def test_denoiser_predicts_latents_of_every_generated_frame(variant, backbone):
+    """Both denoisers map noisy (B, M, C, T, h, w) latents to that shape (M = 2 with depth, else 1);
+    the reference latent, the prompt and the object features all reach the prediction."""
+    cfg = small_config(variant, backbone)
+    model = build_denoiser(cfg, text_dim=16)
+    _wake(model)
+    x = _inputs(cfg)
+    out = model(**x)
+    assert out.shape == x["noisy"].shape and torch.isfinite(out).all()
+    changed = ["reference", "text"] + (["objects"] if cfg.spec.object_features else [])
+    for key in changed:
+        other = model(**{**x, key: torch.randn_like(x[key])})  # type: ignore[arg-type]
+        assert not torch.allclose(out, other), f"the {key} must reach the prediction"
+
+
+def test_unet_with_modalities_along_time_predicts_the_same_layout():
+    """The paper's layout (RGB and depth frames along time) maps the same inputs to the same shape,
+    and each modality's prediction depends on the other's noisy latents through temporal attention."""
+    cfg = replace(small_config(), unet=replace(SMALL_UNET, modalities_along_time=True))
+    model = Draw2ActUNet(cfg, text_dim=16)
+    _wake(model)
+    x = _inputs(cfg, frames=6)
+    out = model(**x)
+    assert out.shape == x["noisy"].shape
+    noisy = x["noisy"].clone()
+    noisy[:, 1] = torch.randn_like(noisy[:, 1])  # other depth, same RGB
+    assert not torch.allclose(model(**{**x, "noisy": noisy})[:, 0], out[:, 0])
+
+
+def test_untrained_unet_copies_the_first_frame():
+    """The U-Net's change head starts at zero: its first prediction is the first frame, held."""
+    cfg = small_config()
+    x = _inputs(cfg, frames=5)
+    out = Draw2ActUNet(cfg, text_dim=16)(**x)
+    assert torch.equal(out, x["base"][:, :, :, None].expand_as(out))
+
+
+def test_unet_temporal_attention_is_local_around_the_reference():
+    """The reference frame sees itself; a frame sees the reference and frames within the reach."""
+    cfg = small_config()  # temporal_reach 2
+    mask = Draw2ActUNet(cfg, 16).temporal_mask(torch.tensor([[3, 4, 5, 6, 7, 8]]))[0]
+    assert mask[0].tolist() == [True] + [False] * 6
+    assert mask[1:, 0].all()  # every frame sees the reference
+    assert mask[1].tolist() == [True, True, True, True, False, False, False]  # frame 3 sees 3..5
+    assert mask[4].tolist() == [True, False, True, True, True, True, True]  # frame 6 sees 4..8
+
+
+def test_a_window_of_frames_matches_the_whole_video_where_the_reach_allows():
+    """A frame's prediction depends on its neighbours within reach only, so a training window and the
+    whole video agree on the frames whose neighbourhood the window holds (temporal attention at level 0,
+    down and up: a receptive field of twice the reach)."""
+    cfg = replace(small_config(), unet=replace(SMALL_UNET, temporal_levels=(0,)))
+    model = Draw2ActUNet(cfg, text_dim=16).eval()
+    _wake(model)
+    x = _inputs(cfg, batch=1)
+    assert x["objects"] is not None
+    whole = model(**x)[:, :, :, 10:24]  # frames 11 .. 24
+    part = model(
+        **{**x, "noisy": x["noisy"][:, :, :, 10:24], "objects": x["objects"][:, :, 10:24]},
+        frames=torch.arange(11, 25)[None],
+    )
+    field = 2 * cfg.unet.temporal_reach
+    inner = slice(field, 14 - field)
+    assert torch.allclose(part[:, :, :, inner], whole[:, :, :, inner], atol=1e-5)
+    assert not torch.allclose(part[:, :, :, :1], whole[:, :, :, :1], atol=1e-5)  # the edge does differ
+
+
+def test_object_fusion_changes_nothing_where_there_are_no_features():
+    """Zero object features (the reference frame, away from the object) leave the hidden state as is."""
+    fusion = ObjectFusion(8, 16)
+    h = torch.randn(3, 16, 4, 4)
+    assert torch.equal(fusion(h, torch.zeros(3, 8, 4, 4)), h)
+    assert not torch.allclose(fusion(h, torch.randn(3, 8, 4, 4)), h)
 
 
 def test_paper_config_runs_at_reduced_width():
@@ -150,17 +254,20 @@ def test_first_frame_variants_see_no_coordinates(case):
         assert np.array_equal(cond.reference, case.references[spec.reference])
         if spec.object_features:
             assert cond.object_features is not None
-            assert cond.object_features.shape == (8, 12, 16, 16)
+            assert cond.object_features.shape == (8, 48, 16, 16)  # one time step a generated frame
             assert cond.object_features.any()
+            dit = case_conditions(case, small_config(name, "dit")).object_features
+            assert dit is not None and dit.shape == (8, 12, 16, 16)  # one a DiT token frame
         else:
             assert cond.object_features is None
 
 
-def test_pipeline_makes_a_video_of_the_case(case):
+@pytest.mark.parametrize("backbone", BACKBONES)
+def test_pipeline_makes_a_video_of_the_case(case, backbone):
     """Untrained weights still give a video of the right shape, frame 0 the case's, depth in range."""
-    cfg = small_config()
+    cfg = small_config(backbone=backbone)
     text = Draw2ActPipeline.text_encoder(cfg)
-    pipe = Draw2ActPipeline(cfg, FrameAutoencoder(cfg.autoencoder), Draw2ActDiT(cfg, text.dim), text)
+    pipe = Draw2ActPipeline(cfg, FrameAutoencoder(cfg.autoencoder), build_denoiser(cfg, text.dim), text)
     video = pipe.generate(case, seed=1)
     video.check(case)
     assert np.array_equal(video.rgb[0], case.first_rgb)
@@ -208,8 +315,14 @@ def test_validation_writes_pictures_and_figures(trained, small_dataset, tmp_path
     pipe = load_generator(out)
     figures = validate(pipe, load_videos(small_dataset, pipe.config, limit=1), tmp_path, step=7)
     assert (tmp_path / "step_000007.png").is_file()
-    assert set(figures) == {"val_pixel_l1", "val_traj_l1_px", "val_policy_joint_mae_rad"}
-    assert all(np.isfinite(v) and v >= 0 for v in figures.values())
+    assert set(figures) == {
+        "val_pixel_l1",
+        "val_traj_l1_px",
+        "val_policy_joint_mae_rad",
+        "val_success",
+        "val_sample_s",
+    }
+    assert all(np.isfinite(v) and v >= 0 for v in figures.values()) and figures["val_success"] <= 1
 
 
 def test_ours_is_a_method_with_checks(trained, case, tmp_path, monkeypatch):

@@ -39,7 +39,7 @@ from d2a_bench.executors import ExecutorLike, Job, Shard, Stage, owned, plan_sha
 from d2a_bench.methods.base import Video
 from d2a_bench.methods.registry import make_method
 from d2a_bench.outdir import claim, remove_stale_temporaries
-from d2a_bench.replay import ReplayConfig
+from d2a_bench.replay import EVALUATOR_REPLAY, ReplayConfig
 from d2a_bench.versions import versions
 
 IDENTITY_FILE = "evaluation.json"
@@ -48,7 +48,7 @@ SIDE_BY_SIDE_CASES = 4
 TORCH_THREADS = 1
 """Torch threads of every evaluation worker, on every executor (results depend on it in the last bits)."""
 
-DEFAULT_REPLAY = ReplayConfig(smoothing_frames=3)
+DEFAULT_REPLAY = EVALUATOR_REPLAY
 """The evaluator's replay: a 3-frame moving average over the predicted joints."""
 
 log = logging.getLogger(__name__)

@@ -31,19 +31,23 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         + (f"; reused from `{ae['from']}`" if "from" in ae else ""),
         f"- denoiser steps: {state['step']} of {train['steps']} (batch {train['batch']} videos), "
         f"complete: {state.get('complete', False)}",
-        f"- denoiser wall time: {state['wall_s'] / 60:.1f} min on 2 CPU cores",
+        f"- denoiser wall time: {state['wall_s'] / 60:.1f} min on 2 CPU cores"
+        + (f" ({state['cpu_s'] / 60:.0f} CPU-min)" if state.get("cpu_s") else ""),
         f"- parameters: denoiser {params / 1e6:.2f} M, autoencoder {ae_params / 1e6:.2f} M",
-        f"- DiT: width {cfg['dim']}, {cfg['depth_layers']} blocks, {cfg['heads']} heads, patches "
-        f"{cfg['temporal_patch']}x{cfg['patch']}x{cfg['patch']} latent cells, "
-        f"{cfg['sample_steps']} sampler steps",
+        f"- {_backbone(cfg)}, {cfg['sample_steps']} sampler steps",
+        f"- objective: x0 prediction, weight min(SNR + 1, {train['min_snr_gamma']:g}), timesteps drawn "
+        f"with density t^{train.get('timestep_bias', 0):g}, x{train.get('change_weight', 1):g} where the "
+        f"target moves; noise shared across frames: {cfg.get('noise_sharing', 0):g}",
         "",
         "## Validation during training (held-out cases, sampled)",
         "",
-        "| step | loss | pixel L1 | trajectory L1 [px] | policy joint MAE, joints 1-6 [rad] |",
-        "|---|---|---|---|---|",
+        "| step | CPU time [min] | loss | pixel L1 | trajectory L1 [px] | policy joint MAE, joints 1-6 [rad] "
+        "| replay success | sampling [s] |",
+        "|---|---|---|---|---|---|---|---|",
         *[
-            f"| {e['step']} | {e['loss']:.4f} | {e['val_pixel_l1']:.4f} | {e['val_traj_l1_px']:.2f} | "
-            f"{e['val_policy_joint_mae_rad']:.4f} |"
+            f"| {e['step']} | {_minutes(e.get('cpu_s'))} | {e['loss']:.4f} | {e['val_pixel_l1']:.4f} "
+            f"| {e['val_traj_l1_px']:.2f} | {e['val_policy_joint_mae_rad']:.4f} "
+            f"| {_fraction(e.get('val_success'))} | {_seconds(e.get('val_sample_s'))} |"
             for e in vals
         ],
         "",
@@ -51,3 +55,30 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
     for key, value in (extra or {}).items():
         lines += [f"## {key}", "", str(value), ""]
     return "\n".join(lines)
+
+
+def _backbone(cfg: dict[str, Any]) -> str:
+    if cfg.get("backbone", "dit") == "dit":
+        return (
+            f"DiT: width {cfg['dim']}, {cfg['depth_layers']} blocks, {cfg['heads']} heads, patches "
+            f"{cfg['temporal_patch']}x{cfg['patch']}x{cfg['patch']} latent cells"
+        )
+    u = cfg["unet"]
+    return (
+        f"video U-Net: widths {'/'.join(map(str, u['widths']))}, {u['blocks']} residual blocks a level, "
+        f"temporal attention at levels {u['temporal_levels']} (reach {u['temporal_reach']} frames), "
+        f"spatial and prompt attention at levels {u['attention_levels']}, trained on windows of "
+        f"{u['train_window']} frames"
+    )
+
+
+def _minutes(seconds: float | None) -> str:
+    return "n/a" if seconds is None else f"{seconds / 60:.0f}"
+
+
+def _fraction(value: float | None) -> str:
+    return "n/a" if value is None else f"{100 * value:.0f} %"
+
+
+def _seconds(value: float | None) -> str:
+    return "n/a" if value is None else f"{value:.1f}"

@@ -10,8 +10,7 @@ import torch
 from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
 from d2a_bench.errors import CheckpointError
 from d2a_bench.generator.configuration_generator import GeneratorConfig
-from d2a_bench.generator.modeling_generator import Draw2ActDiT
-from d2a_bench.generator.pipeline import Draw2ActPipeline
+from d2a_bench.generator.pipeline import Draw2ActPipeline, build_denoiser
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
 
 GENERATOR_SCHEMA = "d2a-bench/generator/1"
@@ -70,7 +69,7 @@ def load_generator(name_or_path: str | Path, threads: int | None = None) -> Draw
         torch.set_num_threads(threads)
     cfg = GeneratorConfig.from_dict(ckpt["generator_config"])
     text = Draw2ActPipeline.text_encoder(cfg)
-    model = Draw2ActDiT(cfg, text.dim)
+    model = build_denoiser(cfg, text.dim)
     model.load_state_dict({k: v.float() for k, v in ckpt["model"].items()})
     ae = FrameAutoencoder(cfg.autoencoder)
     ae.load_state_dict({k: v.float() for k, v in ckpt["autoencoder"].items()})

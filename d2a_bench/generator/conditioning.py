@@ -32,8 +32,8 @@ class Conditions:
     """(H, W, 3) reference image (the variant's: first frame, point, 2-D or 3-D trajectory image)."""
     prompt: str
     object_features: NDArray[np.float32] | None
-    """(C, n, h, w): the object's features along the trajectory at the token grid's time and
-    the latent grid's space; None for variants without them."""
+    """(C, n, h, w): the object's features along the trajectory, one time step per generated frame
+    (U-Net) or token frame (DiT), on the latent grid; None for variants without them."""
     first_rgb: NDArray[np.uint8]
     """(H, W, 3) the case's first frame, the base the denoiser's output is added to."""
     first_depth: NDArray[np.float32]
@@ -60,7 +60,7 @@ def case_conditions(case: Case, config: GeneratorConfig, encoder: ObjectEncoder 
             case.trajectory[1:],
             encoder or object_encoder(config),
             latent_size=(size, size),
-            latent_frames=config.latent_frames,
+            latent_frames=config.object_frames,
         )
     near, far = config.depth_near_m, config.depth_far_m
     first_depth = np.clip((case.first_depth_m - near) / (far - near), 0.0, 1.0).astype(np.float32)

@@ -1,4 +1,4 @@
-"""The Draw2Act denoiser (paper Sec. III): a DiT over reference, RGB and depth latents.
+"""The paper config's Draw2Act denoiser (paper Sec. III): a DiT over reference, RGB and depth latents.
 
 Input sequence, concatenated along time and embedded by ONE shared patch
 embedding (a Conv3d over ``temporal_patch`` x ``patch`` x ``patch`` latent
@@ -24,53 +24,11 @@ x0 and how its loss relates to the paper's epsilon objective.
 
 from __future__ import annotations
 
-import math
-
 import torch
-import torch.nn.functional as F
 from torch import nn
 
 from d2a_bench.generator.configuration_generator import GeneratorConfig
-
-
-def timestep_features(t: torch.Tensor, dim: int) -> torch.Tensor:
-    """Sinusoidal features (B, dim) of diffusion timesteps (B,)."""
-    half = dim // 2
-    freqs = torch.exp(-math.log(10000.0) * torch.arange(half, dtype=torch.float32) / half)
-    args = t.float()[:, None] * freqs[None]
-    return torch.cat([torch.cos(args), torch.sin(args)], -1)
-
-
-class FusionBlock(nn.Module):
-    """The paper's gated fusion of object features ``y`` into hidden states ``h`` (same shape)."""
-
-    def __init__(self, dim: int) -> None:
-        super().__init__()
-        self.gate = nn.Linear(dim, dim)
-        self.norm = nn.LayerNorm(dim)
-
-    def forward(self, h: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
-        m = y * torch.sigmoid(self.gate(y))
-        return h + self.norm(m) * m
-
-
-class Attention(nn.Module):
-    def __init__(self, dim: int, heads: int, kv_dim: int | None = None) -> None:
-        super().__init__()
-        self.heads = heads
-        self.q = nn.Linear(dim, dim)
-        self.kv = nn.Linear(kv_dim or dim, 2 * dim)
-        self.out = nn.Linear(dim, dim)
-
-    def forward(
-        self, x: torch.Tensor, context: torch.Tensor, valid: torch.Tensor | None = None
-    ) -> torch.Tensor:
-        b, n, d = x.shape
-        q = self.q(x).view(b, n, self.heads, -1).transpose(1, 2)
-        k, v = self.kv(context).view(b, context.shape[1], 2, self.heads, -1).permute(2, 0, 3, 1, 4)
-        mask = None if valid is None else valid[:, None, None, :]
-        y = F.scaled_dot_product_attention(q, k, v, attn_mask=mask)
-        return self.out(y.transpose(1, 2).reshape(b, n, d))
+from d2a_bench.generator.layers import Attention, FusionBlock, timestep_features
 
 
 class DiTBlock(nn.Module):
@@ -171,8 +129,9 @@ class Draw2ActDiT(nn.Module):
         text_valid: torch.Tensor,
         objects: torch.Tensor | None = None,
         base: torch.Tensor | None = None,
+        frames: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        """Predicts the clean latents.
+        """Predicts the clean latents (of the whole video: ``frames`` must be None or all of them).
 
         Args:
             noisy: (B, M, C, T, h, w) normalised noisy latents of the M modalities (RGB[, depth]),

@@ -1,9 +1,10 @@
 """From a case to a video with a trained generator: encode the conditions, sample, decode.
 
 Sampling uses diffusers' DPM-Solver++ (``DPMSolverMultistepScheduler``) with
-the training noise schedule and ``config.sample_steps`` steps. Frame 0 of the
-output is the case's own first frame (RGB and depth), as every method is given
-it; frames 1 .. N-1 are generated.
+the training noise schedule and ``config.sample_steps`` steps, every frame at
+once. Frame 0 of the output is the case's own first frame (RGB and depth), as
+every method is given it; frames 1 .. N-1 are generated. The denoiser runs
+under bfloat16 autocast when ``config.bf16`` is set (AMX on CPUs that have it).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from d2a_bench.conditioning.case import Case
 from d2a_bench.generator.conditioning import Conditions, case_conditions, object_encoder
 from d2a_bench.generator.configuration_generator import GeneratorConfig
 from d2a_bench.generator.modeling_generator import Draw2ActDiT
+from d2a_bench.generator.modeling_unet import Draw2ActUNet
 from d2a_bench.generator.text_encoder import TextEncoder, get_text_encoder
 from d2a_bench.methods.base import Video
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
@@ -38,6 +40,28 @@ def sampler(config: GeneratorConfig) -> Any:
     return DPMSolverMultistepScheduler(**noise_schedule(config), algorithm_type="dpmsolver++")
 
 
+Denoiser = Draw2ActDiT | Draw2ActUNet
+
+
+def build_denoiser(config: GeneratorConfig, text_dim: int) -> Denoiser:
+    """The config's backbone, untrained."""
+    return Draw2ActUNet(config, text_dim) if config.backbone == "unet" else Draw2ActDiT(config, text_dim)
+
+
+def initial_noise(shape: tuple[int, ...], sharing: float, generator: torch.Generator) -> torch.Tensor:
+    """Unit Gaussian noise (B, M, C, T, h, w) whose variance is ``sharing`` common to all frames."""
+    own = torch.randn(shape, generator=generator)
+    if not sharing:
+        return own
+    common = torch.randn((*shape[:3], 1, *shape[4:]), generator=generator)
+    return (1 - sharing) ** 0.5 * own + sharing**0.5 * common
+
+
+def autocast(config: GeneratorConfig, device: torch.device) -> Any:
+    """bfloat16 autocast on ``device`` when the config asks for it (else a no-op context)."""
+    return torch.autocast(device.type, dtype=torch.bfloat16, enabled=config.bf16)
+
+
 def image_tensor(image: NDArray[np.uint8]) -> torch.Tensor:
     """(H, W, 3) uint8 -> (1, 3, H, W) in [0, 1]."""
     return torch.from_numpy(np.array(image, copy=True)).permute(2, 0, 1).float()[None] / 255.0
@@ -47,7 +71,7 @@ class Draw2ActPipeline:
     """A trained generator ready to make videos; build it with ``generator.checkpoint.load_generator``."""
 
     def __init__(
-        self, config: GeneratorConfig, autoencoder: FrameAutoencoder, model: Draw2ActDiT, text: TextEncoder
+        self, config: GeneratorConfig, autoencoder: FrameAutoencoder, model: Denoiser, text: TextEncoder
     ) -> None:
         self.config = config
         self.autoencoder = autoencoder.eval()
@@ -111,15 +135,17 @@ class Draw2ActPipeline:
         b = ref.shape[0]
         size = cfg.autoencoder.latent_size
         shape = (b, self.model.modalities, cfg.autoencoder.latent_channels, cfg.frames - 1, size, size)
-        x = torch.randn(shape, generator=generator).to(self.device)  # CPU noise: the same on every device
+        # CPU noise: the same on every device.
+        x = initial_noise(shape, cfg.noise_sharing, generator).to(self.device)
         c = {k: None if v is None else v.to(self.device) for k, v in cond.items()}
         scheduler = sampler(cfg)
         scheduler.set_timesteps(cfg.sample_steps, device=self.device)
         for t in scheduler.timesteps:
-            pred = self.model(
-                x, t.expand(b), c["reference"], c["text"], c["text_valid"], c["objects"], c["base"]
-            )
-            x = scheduler.step(pred, t, x).prev_sample
+            with autocast(cfg, self.device):
+                pred = self.model(
+                    x, t.expand(b), c["reference"], c["text"], c["text_valid"], c["objects"], c["base"]
+                )
+            x = scheduler.step(pred.float(), t, x).prev_sample
         return x.cpu()
 
     @torch.no_grad()

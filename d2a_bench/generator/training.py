@@ -37,8 +37,13 @@ from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA
 from d2a_bench.generator.conditioning import case_conditions
 from d2a_bench.generator.configuration_generator import GeneratorConfig, GeneratorTrainConfig
 from d2a_bench.generator.data import VideoSet, load_videos
-from d2a_bench.generator.modeling_generator import Draw2ActDiT
-from d2a_bench.generator.pipeline import Draw2ActPipeline, noise_schedule
+from d2a_bench.generator.pipeline import (
+    Draw2ActPipeline,
+    autocast,
+    build_denoiser,
+    initial_noise,
+    noise_schedule,
+)
 from d2a_bench.generator.validation import validate
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.policy.training import cosine_lr
@@ -82,15 +87,60 @@ def latent_set(data: VideoSet, pipe: Draw2ActPipeline, progress: bool, set_stats
     m = model.modalities
     mean = model.latent_mean[:m].cpu()[None, :, :, None, None, None]
     std = model.latent_std[:m].cpu()[None, :, :, None, None, None]
-    conditions = [case_conditions(c, pipe.config, pipe.objects) for c in data.cases]
-    cond = pipe.condition_tensors(conditions)
+    # In chunks, the object features in float16: a float32 copy of all of them (64 channels a
+    # generated frame) would not fit in memory for a few hundred episodes.
+    chunks = []
+    for start in range(0, len(data.cases), 32):
+        conditions = [case_conditions(c, pipe.config, pipe.objects) for c in data.cases[start : start + 32]]
+        chunk = pipe.condition_tensors(conditions)
+        if chunk["objects"] is not None:
+            chunk["objects"] = chunk["objects"].half()
+        chunks.append(chunk)
+    cond: dict[str, torch.Tensor | None] = {
+        k: None if chunks[0][k] is None else torch.cat([c[k] for c in chunks])  # type: ignore[misc]
+        for k in chunks[0]
+    }
     return LatentSet((raw - mean) / std, cond)
 
 
-def _batch(
-    cond: dict[str, torch.Tensor | None], idx: torch.Tensor, device: torch.device
-) -> dict[str, torch.Tensor | None]:
-    return {k: None if v is None else v[idx].to(device) for k, v in cond.items()}
+@dataclass(frozen=True, eq=False)
+class TrainingBatch:
+    """One step's samples: clean latents of a window of frames, and their conditions."""
+
+    x0: torch.Tensor
+    """(B, M, C, T, h, w) normalised clean latents of frames ``frames``."""
+    frames: torch.Tensor
+    """(B, T) the frames' indices in 1 .. N-1."""
+    cond: dict[str, torch.Tensor | None]
+
+
+def training_batch(lat: LatentSet, cfg: GeneratorConfig, batch: int, gen: torch.Generator) -> TrainingBatch:
+    """``batch`` random videos, each cut to a random window of ``cfg.train_window`` consecutive frames
+    (the DiT's window is the whole video)."""
+    idx = torch.randint(0, lat.videos.shape[0], (batch,), generator=gen)
+    n, window = lat.videos.shape[3], cfg.train_window
+    starts = torch.randint(0, n - window + 1, (batch,), generator=gen)
+    offsets = starts[:, None] + torch.arange(window)[None]  # (B, T) positions in 0 .. n-1
+    videos = lat.videos[idx]
+    x0 = torch.stack([videos[k][:, :, offsets[k]] for k in range(batch)])
+    cond = {k: None if v is None else v[idx] for k, v in lat.cond.items()}
+    objects = cond["objects"]
+    if objects is not None:
+        if cfg.backbone == "unet":  # one time step a frame: cut to the window
+            objects = torch.stack([objects[k][:, offsets[k]] for k in range(batch)])
+        cond["objects"] = objects.float()
+    return TrainingBatch(x0, offsets + 1, cond)
+
+
+def timestep_sampler(train: GeneratorTrainConfig, timesteps: int) -> Any:
+    """Draws timesteps with density proportional to ``t ** train.timestep_bias`` (0: uniform)."""
+
+    def draw(n: int, gen: torch.Generator) -> torch.Tensor:
+        u = torch.rand(n, generator=gen)
+        t = (u ** (1.0 / (1.0 + train.timestep_bias)) * timesteps).long()
+        return t.clamp(0, timesteps - 1)
+
+    return draw
 
 
 def train_generator(
@@ -167,10 +217,19 @@ def _train(
     ae_state = {k: v for k, v in ae_state.items() if k != "log"} | {"log": ae_state.get("log", [])[-1:]}
 
     text = Draw2ActPipeline.text_encoder(cfg)
-    model = Draw2ActDiT(cfg, text.dim).to(workers.device)
+    model = build_denoiser(cfg, text.dim).to(workers.device)
+    if cfg.backbone == "unet":
+        model = model.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
     pipe = Draw2ActPipeline(cfg, ae, model, text)
     opt = torch.optim.AdamW(model.parameters(), lr=train.lr, weight_decay=train.weight_decay)
-    state: dict[str, Any] = {"step": 0, "log": [], "wall_s": 0.0, "complete": False, "autoencoder": ae_state}
+    state: dict[str, Any] = {
+        "step": 0,
+        "log": [],
+        "wall_s": 0.0,
+        "cpu_s": 0.0,
+        "complete": False,
+        "autoencoder": ae_state,
+    }
     if resumed is not None:
         model.load_state_dict(resumed["model"])
         opt.load_state_dict(resumed["optimizer"])
@@ -182,6 +241,7 @@ def _train(
     alphas = schedule.alphas_cumprod
     snr = alphas / (1 - alphas)
     weight = torch.clamp(snr + 1, max=train.min_snr_gamma).to(workers.device)
+    draw_t = timestep_sampler(train, cfg.train_timesteps)
 
     def checkpoint() -> None:
         if not workers.is_main:
@@ -205,23 +265,29 @@ def _train(
         state["complete"] = False  # asked for more steps: extend the finished run
     gen = torch.Generator().manual_seed(train.seed + 104729 * state["step"])
     started = time.monotonic() - state["wall_s"]
+    cpu_started = time.process_time() - state.get("cpu_s", 0.0)
     bar = tqdm(
         total=train.steps, initial=state["step"], desc=f"generator {cfg.variant}", disable=not progress
     )
     running = None
     while state["step"] < train.steps:
         # Every process draws the whole global batch, so the generator stays in step, and keeps its slice.
-        idx = torch.randint(0, lat.videos.shape[0], (train.batch,), generator=gen)
-        noise = torch.randn((train.batch, *lat.videos.shape[1:]), generator=gen)
-        t = torch.randint(0, cfg.train_timesteps, (train.batch,), generator=gen)
-        idx, noise, t = idx[mine], noise[mine].to(workers.device), t[mine].to(workers.device)
-        x0 = lat.videos[idx].to(workers.device)
+        drawn = training_batch(lat, cfg, train.batch, gen)
+        noise = initial_noise(tuple(drawn.x0.shape), cfg.noise_sharing, gen)
+        t = draw_t(train.batch, gen)
+        x0, frames = drawn.x0[mine].to(workers.device), drawn.frames[mine].to(workers.device)
+        noise, t = noise[mine].to(workers.device), t[mine].to(workers.device)
+        c = {k: None if v is None else v[mine].to(workers.device) for k, v in drawn.cond.items()}
         xt = schedule.add_noise(x0, noise, t)
-        c = _batch(lat.cond, idx, workers.device)
         for group in opt.param_groups:
             group["lr"] = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
-        pred = net(xt, t, c["reference"], c["text"], c["text_valid"], c["objects"], c["base"])
-        per_sample = (pred - x0).pow(2).flatten(1).mean(1)
+        with autocast(cfg, workers.device):
+            pred = net(xt, t, c["reference"], c["text"], c["text_valid"], c["objects"], c["base"], frames)
+        assert c["base"] is not None
+        # What moves weighs more: most of a frame is the static scene of the first frame.
+        moving = (x0 - c["base"][:, :, :, None]).abs().amax((1, 2), keepdim=True) > train.change_threshold
+        element = 1.0 + (train.change_weight - 1.0) * moving.float()
+        per_sample = (element * (pred.float() - x0).pow(2)).flatten(1).mean(1)
         loss = (weight[t] * per_sample).mean()
         opt.zero_grad()
         loss.backward()  # under DDP the gradients arrive averaged over the processes
@@ -237,16 +303,20 @@ def _train(
             model.eval()
             figures = validate(pipe, val, out.with_name(out.stem + ".samples"), state["step"])
             model.train()
-            state["log"].append({"step": state["step"], "loss": running, **figures})
+            cpu = time.process_time() - cpu_started
+            state["log"].append({"step": state["step"], "loss": running, "cpu_s": cpu, **figures})
             bar.write(f"step {state['step']}: " + ", ".join(f"{k} {v:.4f}" for k, v in figures.items()))
         elif state["step"] % train.checkpoint_every == 0:
-            state["log"].append({"step": state["step"], "loss": running})
+            cpu = time.process_time() - cpu_started
+            state["log"].append({"step": state["step"], "loss": running, "cpu_s": cpu})
         if state["step"] % train.checkpoint_every == 0 or last:
             state["wall_s"] = time.monotonic() - started
+            state["cpu_s"] = time.process_time() - cpu_started
             state["complete"] = last
             checkpoint()
     bar.close()
     state["wall_s"] = time.monotonic() - started
+    state["cpu_s"] = time.process_time() - cpu_started
     state["complete"] = True
     checkpoint()
     if workers.is_main:

@@ -2,12 +2,15 @@
 
 Loss curves of a diffusion model say little about its videos, so every
 validation samples the held-out cases and reports: pixel L1 against the
-ground-truth frames, the tracker's trajectory error, and the joint error of
-the shipped policy reading the sample (the quantity replay depends on).
+ground-truth frames, the tracker's trajectory error, the joint error of the
+shipped policy reading the sample (the quantity replay depends on), the
+success of replaying what it read (the evaluator's replay, in the case's own
+scene) and the sampling time.
 """
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +22,7 @@ from d2a_bench.generator.data import VideoSet
 from d2a_bench.generator.pipeline import Draw2ActPipeline
 from d2a_bench.metrics.scores import trajectory_l1_px
 from d2a_bench.metrics.tracker import track_object
+from d2a_bench.replay import EVALUATOR_REPLAY, replay
 
 PICTURE_FRAMES = (0, 8, 16, 24, 32, 40, 48)
 
@@ -47,26 +51,34 @@ def sample_strip(
 def validate(pipe: Draw2ActPipeline, val: VideoSet, folder: Path, step: int) -> dict[str, float]:
     """Samples every case of ``val``; writes ``folder/step_<step>.png``; returns the figures."""
     from d2a_bench.policy.inference import load_policy, predict
+    from d2a_bench.registration import make_env
 
     cfg = pipe.config
     policy = load_policy("rgbd" if cfg.spec.depth else "rgb")
-    strips, l1, traj, joint = [], [], [], []
+    env = make_env(val.cases[0].env_id)
+    strips, l1, traj, joint, wins, seconds = [], [], [], [], [], []
     for e, case in enumerate(val.cases):
+        start = time.perf_counter()
         video = pipe.generate(case, seed=e)
+        seconds.append(time.perf_counter() - start)
         l1.append(float(np.abs(video.rgb.astype(np.float32) - val.rgb[e]).mean() / 255.0))
         track = track_object(video.rgb, case.mask)
         traj.append(trajectory_l1_px(case.trajectory, track.points))
         with torch.no_grad():
             read = predict(policy, video.rgb, video.depth_m)
         joint.append(float(np.abs(read.joints[:, :6] - val.joints[e, :, :6]).mean()))
+        wins.append(replay(env, val.seeds[e], read.joints, read.gripper, EVALUATOR_REPLAY).success)
         rel = None
         if video.depth_m is not None:
             rel = (video.depth_m - cfg.depth_near_m) / (cfg.depth_far_m - cfg.depth_near_m)
         strips.append(sample_strip(case.references[cfg.spec.reference], video.rgb, rel, val.rgb[e]))
     folder.mkdir(parents=True, exist_ok=True)
     Image.fromarray(np.concatenate(strips, 0)).save(folder / f"step_{step:06d}.png")
+    env.close()
     return {
         "val_pixel_l1": float(np.mean(l1)),
         "val_traj_l1_px": float(np.mean(traj)),
         "val_policy_joint_mae_rad": float(np.mean(joint)),
+        "val_success": float(np.mean(wins)),
+        "val_sample_s": float(np.mean(seconds)),
     }
