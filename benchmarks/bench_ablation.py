@@ -12,7 +12,7 @@ holds here for success and for trajectory error. It reports what it
 measures; nothing is tuned toward the ordering.
 
     python benchmarks/bench_ablation.py --data data/train --val data/val \\
-        --autoencoder-from d2a_bench/generator/checkpoints/full.pt --steps 1000 --work runs/ablation \\
+        --autoencoder-from d2a_bench/generator/checkpoints/full.pt --steps 3000 --work runs/ablation \\
         [--variants first-frame,point] [--suite standard] [--workers 2] [--keep benchmarks/results/ablation]
 
 ``--keep DIR`` copies each finished evaluation's ``results.json`` to ``DIR/<variant>.json``
@@ -106,7 +106,9 @@ def main() -> None:
     parser.add_argument("--data", required=True, help="training dataset (the same for every variant)")
     parser.add_argument("--val", help="held-out dataset for the training-time validation figures")
     parser.add_argument("--autoencoder-from", required=True, help="the autoencoder every variant shares")
-    parser.add_argument("--steps", type=int, default=1000, help="denoiser steps per variant (default 1000)")
+    parser.add_argument("--steps", type=int, default=3000, help="denoiser steps per variant (default 3000)")
+    parser.add_argument("--val-cases", type=int, default=8, help="validation cases sampled (default 8)")
+    parser.add_argument("--val-every", type=int, default=1500, help="steps between validations")
     parser.add_argument("--work", required=True, help="checkpoints and evaluation runs go here")
     parser.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated (default: all six)")
     parser.add_argument("--suite", default="standard")
@@ -130,7 +132,16 @@ def main() -> None:
         start = time.monotonic()
         train = ["train-generator", "--data", args.data, "--out", str(ckpt), "--variant", variant]
         train += ["--steps", str(args.steps), "--autoencoder-from", args.autoencoder_from, "--device", "cpu"]
-        run(train + (["--val", args.val] if args.val else []))
+        if args.val:
+            train += [
+                "--val",
+                args.val,
+                "--val-cases",
+                str(args.val_cases),
+                "--val-every",
+                str(args.val_every),
+            ]
+        run(train)
         minutes[variant] = (time.monotonic() - start) / 60
         out = work / f"eval-{variant}"
         run(

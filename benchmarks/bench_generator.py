@@ -2,9 +2,11 @@
 
 For each seed: the case from the seeded env, a video from the generator, the
 shipped policy's joint reading against the expert's joints (joints 1-6, the
-ones replay is sensitive to), the tracker's trajectory error and pixel L1
-against the ground-truth render. Success needs the evaluator
-(``d2a-bench evaluate --method ours``); this script isolates the generator.
+ones replay is sensitive to), the replay's success (the evaluator's replay of
+what the policy read, without its H.264 round trip), the tracker's trajectory
+error and pixel L1 against the ground-truth render. ``d2a-bench evaluate
+--method ours`` gives the benchmark's figures; this script isolates the generator
+(use validation seeds, e.g. ``--seed 500000``, to compare sampler settings).
 
     python benchmarks/bench_generator.py [--generator full|PATH] [--episodes 20] [--seed 2000000]
         [--steps N] [--threads 2] [--picture docs/generator_samples.png]
@@ -42,6 +44,7 @@ def main() -> None:
     from d2a_bench.metrics.scores import trajectory_l1_px
     from d2a_bench.metrics.tracker import track_object
     from d2a_bench.policy.inference import load_policy, predict
+    from d2a_bench.replay import EVALUATOR_REPLAY, replay
     from d2a_bench.rollout import record_episode
 
     pipe = load_generator(args.generator, threads=args.threads)
@@ -50,7 +53,7 @@ def main() -> None:
     policy = load_policy("rgbd" if pipe.config.spec.depth else "rgb")
     env = d2a_bench.make_env(args.env)
     expert = PickPlaceExpert(env)
-    seconds, joint, traj, l1, strips = [], [], [], [], []
+    seconds, joint, traj, l1, wins, strips = [], [], [], [], [], []
     for i, seed in enumerate(range(args.seed, args.seed + args.episodes)):
         ep = record_episode(env, seed, expert)
         case = case_from_episode(ep, f"case_{i:04d}")[0]
@@ -59,6 +62,7 @@ def main() -> None:
         seconds.append(time.perf_counter() - start)
         read = predict(policy, video.rgb, video.depth_m)
         joint.append(np.abs(read.joints[:, :6] - ep.joints[:, :6]).mean())
+        wins.append(replay(env, seed, read.joints, read.gripper, EVALUATOR_REPLAY).success)
         traj.append(trajectory_l1_px(ep.trajectory, track_object(video.rgb, case.mask).points))
         l1.append(np.abs(video.rgb.astype(np.float32) - ep.rgb).mean() / 255.0)
         if args.picture and i < 4:
@@ -85,6 +89,7 @@ def main() -> None:
     print("| figure | value |\n|---|---|")
     print(f"| sampling + decoding per case (median) | {np.median(seconds):.2f} s |")
     print(f"| policy joint MAE on the samples, joints 1-6 | {np.mean(joint):.4f} rad |")
+    print(f"| replay success (the evaluator's replay) | {sum(wins)}/{len(wins)} |")
     print(f"| tracker trajectory L1 | {np.mean(traj):.2f} px |")
     print(f"| pixel L1 against the ground-truth render | {np.mean(l1):.4f} |")
 
