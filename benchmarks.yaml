@@ -22,12 +22,12 @@ suites:
       # Measured: oracle 8/10, first-frame 0/10 (shipped rgbd/rgb policies).
       oracle: {min_success: 0.7}        # upper bound: ground-truth video
       first-frame: {max_success: 0.1}   # lower bound: nothing moves
-      # The shipped generator (full.pt). Measured: 0/10, trajectory L1 16.03 px, depth PSNR
-      # 17.06 dB. Its success is 0, so a success floor could not fail: the depth floor
-      # catches a generator that falls back to copying the first frame (15.59 dB on these
-      # cases), the trajectory ceiling one that loses the objects (first-frame: 14.71 px).
-      # Policy regressions are caught by the oracle's floor.
-      ours: {min_depth_psnr_db: 16.5, max_traj_l1_px: 18.0}
+      # The shipped generator (full.pt, the video U-Net). Measured: 7/10 (Wilson 39.7-89.2),
+      # trajectory L1 7.90 px, depth PSNR 26.3 dB. Ten cases are noisy, so the success floor
+      # sits well below (a generator that stops moving the arm scores 0/10); the depth floor
+      # catches one that falls back to copying the first frame (15.59 dB on these cases), the
+      # trajectory ceiling one that loses the objects (first-frame: 14.71 px).
+      ours: {min_success: 0.4, min_depth_psnr_db: 22.0, max_traj_l1_px: 12.0}
   standard:
     env: D2A-PickPlace-v0
     seed: 2000000
@@ -36,6 +36,9 @@ suites:
       # Measured: oracle 95/100 (Wilson 95 % CI 88.8-97.8), first-frame 0/100.
       oracle: {min_success: 0.9}
       first-frame: {max_success: 0.05}
+      # The shipped generator: 88/100 (Wilson 80.2-93.0), trajectory L1 8.75 px, depth PSNR
+      # 26.6 dB; the floor is below the interval's lower end, so only a real regression fails.
+      ours: {min_success: 0.75, min_depth_psnr_db: 22.0, max_traj_l1_px: 11.0}
   standard-320:
     env: D2A-PickPlace-320-v0
     seed: 2000000
