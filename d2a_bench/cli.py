@@ -186,6 +186,12 @@ def _evaluate(args: argparse.Namespace) -> int:
     options = _method_options(args.method_option)
     if args.videos:
         options["videos"] = args.videos
+    if args.resample or args.resample_aspect:
+        if args.method != "external":
+            raise InvalidArgumentError("--resample and --resample-aspect are for --method external")
+        options["resample"] = "yes" if args.resample else "no"
+        if args.resample_aspect:
+            options["aspect"] = args.resample_aspect
     if args.variant:
         options["variant"] = args.variant
     doc = evaluate(
@@ -392,6 +398,19 @@ def build_parser() -> argparse.ArgumentParser:
         "--videos",
         help="for --method external: one folder per case id, with the export's cases.json beside them "
         "(see FORMAT.md); without --suite/--episodes the run scores those cases",
+    )
+    p.add_argument(
+        "--resample",
+        action="store_true",
+        help="for --method external: bring videos of other lengths and sizes to the case's N frames "
+        "(linear in time) and resolution (bilinear); the first frame stays the model's own",
+    )
+    p.add_argument(
+        "--resample-aspect",
+        choices=("stretch", "crop", "letterbox"),
+        help="with --resample, for videos of another aspect ratio (refused without it): stretch "
+        "(the model's input was resized to its size: LeviTor, DragAnything), crop (it was padded), "
+        "letterbox (it was centre-cropped)",
     )
     p.add_argument("--variant", help="for --method ours: the ablation (default full; see train-generator)")
     p.add_argument(

@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import d2a_bench
@@ -35,3 +36,22 @@ def small_dataset(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
     root = tmp_path_factory.mktemp("data") / "ds"
     generate_dataset(DEFAULT_ENV, 3, 100, root, workers=1, progress=False)
     yield root
+
+
+EXTERNAL_SEED = 3_000_000
+"""The seed of the exported cases behind ``exported_with_videos`` (test_evaluate's SEED)."""
+
+
+@pytest.fixture(scope="session")
+def exported_with_videos(tmp_path_factory):
+    """Two exported cases with a static video (the first frame repeated) written into each case folder."""
+    from d2a_bench.cases.export import export_cases
+    from d2a_bench.cases.io import read_case
+    from d2a_bench.video import write_mp4
+
+    root = tmp_path_factory.mktemp("external") / "cases"
+    export_cases("D2A-PickPlace-v0", 2, EXTERNAL_SEED, root, progress=False)
+    for name in ("case_0000", "case_0001"):
+        case = read_case(root / name)
+        write_mp4(root / name / "rgb.mp4", np.repeat(case.first_rgb[None], case.n_frames, 0), case.fps)
+    return root

@@ -6,6 +6,7 @@ import dataclasses
 import json
 from pathlib import Path
 
+import baseline_parsers
 import numpy as np
 import pytest
 
@@ -61,28 +62,103 @@ def test_case_folder_round_trip(case, tmp_path):
 
 
 @pytest.mark.parametrize("name", list(FORMATS))
-def test_baseline_formats_round_trip_within_a_pixel(case, tmp_path, name):
-    """A known trajectory, written in a baseline's format and read back its way, moves less than a pixel."""
-    fmt = FORMATS[name]
+def test_every_format_writes_its_readme_and_frame_count(case, tmp_path, name):
+    """Each format folder has a README.txt that names the scoring command for the baseline's output."""
     write_formats(case, tmp_path, [name])
-    folder = tmp_path / name
-    assert (folder / "README.txt").is_file()
-    back = fmt.read(folder, case.width, case.height)
-    expected = resample(case.trajectory, fmt.frames)
-    assert back.shape[0] == fmt.frames
-    assert np.abs(back[:, :2] - expected[:, :2]).max() < 1.0
-    if back.shape[1] == 3:  # LeviTor carries depth: smaller = nearer, as ours
-        np.testing.assert_allclose(back[:, 2], expected[:, 2], atol=1e-3)
+    text = (tmp_path / name / "README.txt").read_text()
+    assert case.case_id in text and "--resample" in text
 
 
-def test_draganything_json_has_its_layout(case, tmp_path):
-    """demo.json maps an id to a mask file name and a list of [x, y] points."""
+def test_tora_reads_our_points_within_a_pixel(case, tmp_path):
+    """Tora's process_traj (canvas mapping at the case's size, resampling to 49) recovers trajectory.json."""
+    write_formats(case, tmp_path, ["tora"])
+    back = baseline_parsers.tora_points(tmp_path / "tora", case.width, case.height, 49)
+    expected = resample(case.trajectory, 49)[:, :2]
+    assert back.shape == (49, 2)
+    assert np.abs(back - expected).max() < 1.0
+
+
+def test_motionctrl_cli_flow_and_app_txt_carry_our_points(case, tmp_path):
+    """MotionCtrl: the .npy its CLI loads is (16, 256, 256, 2) float32 with each displacement at our
+    canvas point (its blur's peak), and its app's txt path recovers the points within a pixel."""
+    write_formats(case, tmp_path, ["motionctrl"])
+    folder = tmp_path / "motionctrl"
+    raw = np.load(folder / "trajectories" / f"{case.case_id}.npy")
+    assert raw.shape == (16, 256, 256, 2) and raw.dtype == np.float32
+    assert not raw[0].any()
+    flow = baseline_parsers.motionctrl_cli_flow(folder, case.case_id)
+    assert flow.shape == (2, 16, 256, 256)
+    expected = resample(case.trajectory, 16)[:, :2] * np.array([256 / case.width, 256 / case.height])
+    peaks = baseline_parsers.motionctrl_flow_points(flow)
+    assert len(peaks) >= 8, "the object moves in most of the 16 steps"
+    for i, (x, y) in peaks.items():
+        assert abs(x - expected[i, 0]) <= 1.0 and abs(y - expected[i, 1]) <= 1.0
+        # the displacement integrates back to the step between points (blur normalised to 1)
+        step = flow[:, i + 1].reshape(2, -1).sum(axis=1)
+        np.testing.assert_allclose(step, np.round(expected[i + 1]) - np.round(expected[i]), atol=0.35)
+    app = baseline_parsers.motionctrl_app_points(folder) * np.array([case.width / 256, case.height / 256])
+    assert np.abs(app - resample(case.trajectory, 16)[:, :2]).max() < 1.0
+    doc = json.loads((folder / "omom_prompt_traj.json").read_text())
+    assert doc == {"prompts": [case.prompt], "trajs": [case.case_id]}
+    assert "IGNORES the first frame" in (folder / "README.txt").read_text()
+
+
+def test_motionctrl_flow_blur_is_its_normalised_99_tap_gaussian():
+    """A single displacement far from the borders spreads as exp(-r^2 / 200), summing to the displacement."""
+    from d2a_bench.cases.formats.motionctrl import flow_array
+
+    points = [(128, 128)] * 15 + [(131, 124)]
+    flow = flow_array(points)
+    assert not flow[:15].any()
+    f = flow[15]
+    np.testing.assert_allclose(f[..., 0].sum(), 3.0, rtol=1e-4)
+    np.testing.assert_allclose(f[..., 1].sum(), -4.0, rtol=1e-4)
+    ratio = f[128, 138, 0] / f[128, 128, 0]  # 10 px away: exp(-100 / 200)
+    np.testing.assert_allclose(ratio, np.exp(-0.5), rtol=1e-4)
+    edge = flow_array([(0, 0)] * 15 + [(1, 0)])[15, ..., 0]
+    assert edge[0, 0] == edge.max(), "reflect-101 borders keep the peak at the point"
+    np.testing.assert_allclose(edge[0, 1] / edge[0, 0], np.exp(-1 / 200), rtol=1e-4)
+
+
+def test_draganything_reads_our_points_within_a_pixel(case, tmp_path):
+    """DragAnything's get_condition maps demo.json to its fixed 576x320; back at the case size: < 1 px."""
     write_formats(case, tmp_path, ["draganything"])
-    data = json.loads((tmp_path / "draganything" / "demo.json").read_text())
-    (entry,) = data.values()
-    assert (tmp_path / "draganything" / entry["mask_name"]).is_file()
-    assert all(len(p) == 2 for p in entry["trajectory"])
-    assert (tmp_path / "draganything" / "demo.jpg").is_file()
+    pts, (w, h) = baseline_parsers.draganything_points(tmp_path / "draganything")
+    assert (w, h) == (576, 320) and pts.shape == (20, 2)
+    back = pts * np.array([case.width / w, case.height / h])
+    assert np.abs(back - resample(case.trajectory, 20)[:, :2]).max() < 1.0
+
+
+def test_levitor_points_and_depth_are_in_its_frame_and_scale(case, tmp_path):
+    """LeviTor: 288x512 image (its assert passes), points within a pixel at the case size, and a depth
+    on its scale (1 / uint8 disparity) that maps back to our relative depth and orders near/far alike."""
+    from d2a_bench.cases.formats.levitor import from_levitor_depth
+
+    write_formats(case, tmp_path, ["levitor"])
+    folder = tmp_path / "levitor"
+    pts, (w, h) = baseline_parsers.levitor_inputs(folder)
+    q = resample(case.trajectory, 16)
+    back = pts[:, :2] * np.array([case.width / w, case.height / h])
+    assert np.abs(back - q[:, :2]).max() < 1.0
+    doc = json.loads((folder / "control_points.json").read_text())
+    lo, hi = doc["disparity_range_per_m"]
+    z = from_levitor_depth(pts[:, 2], lo, hi)
+    d = (z - case.depth_near_m) / (case.depth_far_m - case.depth_near_m)
+    np.testing.assert_allclose(d, q[:, 2], atol=1e-4)
+    moves = np.abs(np.diff(q[:, 2])) > 1e-3
+    assert moves.any(), "the object's depth changes along the case"
+    assert (np.sign(np.diff(pts[:, 2]))[moves] == np.sign(np.diff(q[:, 2]))[moves]).all(), "nearer = smaller"
+    assert ((pts[:, 2] > 0) & (pts[:, 2] <= 1.0)).all()
+    # the map holds LeviTor's values: 1 / k for k in 1..255, or 1 where nothing is nearer than the farthest
+    depth = np.load(folder / "depth_for_3D.npy")
+    assert depth.shape == (512, 288)
+    k = 1.0 / depth
+    np.testing.assert_allclose(k, np.round(k), atol=1e-3)
+    assert depth.min() >= 1.0 / 255 - 1e-6 and depth.max() <= 1.0
+    # at the object's start the map and the first control point agree to one uint8 level
+    x0, y0 = int(pts[0, 0]), int(pts[0, 1])
+    assert abs(1.0 / depth[y0, x0] - 1.0 / pts[0, 2]) <= 2.0
+    assert (folder / "run_levitor.py").is_file()
 
 
 def test_unknown_format_is_rejected():

@@ -6,6 +6,7 @@ import json
 import shutil
 from pathlib import Path
 
+import baseline_parsers
 import numpy as np
 import pytest
 from conftest import DEFAULT_ENV
@@ -31,10 +32,24 @@ def test_layout_and_index_files(small_dataset):
     assert manifest["versions"]["mujoco"].startswith("4.0")
     meta = json.loads((small_dataset / L.METADATA_FILE).read_text())
     assert len(meta) == manifest["n_success"]
-    assert all(set(m) == {"file_path", "text", "type"} and m["type"] == "video" for m in meta)
+    assert all(set(m) == {"file_path", "text", "type", "width", "height"} for m in meta)
+    assert all(m["type"] == "video" and (m["width"], m["height"]) == (128, 128) for m in meta)
     assert all((small_dataset / m["file_path"]).is_file() for m in meta)
     card = (small_dataset / L.CARD_FILE).read_text()
     assert "D2A-PickPlace-v0" in card and "mujoco" in card
+
+
+def test_videox_fun_reads_every_frame_with_the_documented_flags(small_dataset):
+    """VideoX-Fun's dataset (data_root joined to file_path) with --video_sample_stride=1
+    --video_sample_n_frames=49 takes all 49 frames; its README's stride 3 takes 16; the bucket
+    sampler finds width and height in the entry, without opening the video."""
+    meta = small_dataset / L.METADATA_FILE
+    samples = baseline_parsers.videox_fun_samples(meta, small_dataset, stride=1, n_frames=49)
+    assert samples and all(s["path"].is_file() for s in samples)
+    assert all(s["indices"] == list(range(49)) and s["size"] == (128, 128) for s in samples)
+    assert all(s["text"].startswith("The robotic arm") for s in samples)
+    strided = baseline_parsers.videox_fun_samples(meta, small_dataset, stride=3, n_frames=49)
+    assert all(len(s["indices"]) == 16 for s in strided)
 
 
 def test_episodes_read_back_with_the_design_shapes(small_dataset):

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import EXTERNAL_SEED
 
 from d2a_bench.cli import main
 from d2a_bench.errors import InvalidArgumentError
@@ -14,7 +15,7 @@ from d2a_bench.evaluation.runner import evaluate
 from d2a_bench.methods import registry
 from d2a_bench.methods.base import Video, VideoGenerator
 
-SEED = 3_000_000
+SEED = EXTERNAL_SEED
 
 
 @pytest.fixture(scope="module")
@@ -200,21 +201,6 @@ def test_check_fails_when_a_bound_is_broken(tmp_path, capsys):
     assert "first-frame" in out and "BROKEN" in out and "min_success 1.000" in out
     bench.write_text(bench.read_text().replace("{min_success: 1.0}", "{max_success: 0.0}"))
     assert main(["check", "--suite", "tiny", "--benchmarks", str(bench), "--out", str(tmp_path / "c")]) == 0
-
-
-@pytest.fixture(scope="module")
-def exported_with_videos(tmp_path_factory):
-    """Two exported cases with a static video (the first frame repeated) written into each case folder."""
-    from d2a_bench.cases.export import export_cases
-    from d2a_bench.cases.io import read_case
-    from d2a_bench.video import write_mp4
-
-    root = tmp_path_factory.mktemp("external") / "cases"
-    export_cases("D2A-PickPlace-v0", 2, SEED, root, progress=False)
-    for name in ("case_0000", "case_0001"):
-        case = read_case(root / name)
-        write_mp4(root / name / "rgb.mp4", np.repeat(case.first_rgb[None], case.n_frames, 0), case.fps)
-    return root
 
 
 def test_external_videos_are_scored_against_their_own_cases(exported_with_videos, tmp_path, caplog):

@@ -65,10 +65,23 @@ changed, `--force` all of them.
 
 | file | content |
 |---|---|
-| `<case>/rgb.mp4` | the generated RGB video: exactly {n_frames} frames at {fps:g} fps, {width}x{height}; a missing or unreadable video, or another frame count or size, is recorded as that case's error and counts as a failure |
+| `<case>/rgb.mp4` | the generated RGB video: {n_frames} frames at {fps:g} fps, {width}x{height}; a missing or unreadable video, or another frame count or size, is recorded as that case's error and counts as a failure (unless `--resample`, below) |
 | `<case>/depth.npz` (optional) | key `depth_m`: ({n_frames}, {height}, {width}) float planar depth in metres, or key `depth_mm`: uint16 millimetres |
 | `<case>/depth/NNNN.png` (optional, instead of depth.npz) | one {DEPTH_PNG_CONVENTIONS} per frame, NNNN = 0000, 0001, ... |
 
 Without depth, a case is scored with the RGB-only policy, as the paper scores baselines
 that output no depth.
+
+Models that make other lengths or sizes (the baselines' folders say theirs) are scored with
+`--resample`: each video is resampled in time to {n_frames} frames (linearly: frame i shows
+the model's video at time i*(M-1)/({n_frames}-1), the two nearest frames blended; its first
+frame stays the model's own) and resized to {width}x{height} (bilinear, antialiased). A video
+of another aspect ratio is refused unless `--resample-aspect` undoes what was done to the
+model's input: `stretch` (resized to the model's size, as LeviTor's 288x512 and
+DragAnything's 576x320), `crop` (padded) or `letterbox` (centre-cropped). results.json
+records the choice under `method_config.resample`.
+
+```
+d2a-bench evaluate --method external --videos VIDEOS --resample --resample-aspect stretch --out RESULTS
+```
 """

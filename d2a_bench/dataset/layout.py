@@ -5,8 +5,9 @@ DIR/
   dataset.json        identity: schema, env id, base seed, env config (written first)
   manifest.json       every episode: seed, success, folder, file hashes; counts
   card.md             human-readable summary: env, versions, counts, success rate
-  metadata.json       CogVideoX-Fun style index of the training episodes:
-                      [{"file_path": "episode_000000/rgb.mp4", "text": prompt, "type": "video"}]
+  metadata.json       CogVideoX-Fun / VideoX-Fun style index of the training episodes:
+                      [{"file_path": "episode_000000/rgb.mp4", "text": prompt, "type": "video",
+                        "width": W, "height": H}], file_path relative to DIR
   episode_000000/     one folder per successful episode
     rgb.mp4           H.264 RGB video, N frames at the env's fps
     depth_mm.npz      'depth_mm': (N, H, W) uint16 planar depth in millimetres (lossless)

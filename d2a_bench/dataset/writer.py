@@ -112,7 +112,14 @@ def write_index(
     write_json(
         root / L.METADATA_FILE,
         [
-            {"file_path": f"{s.path}/rgb.mp4", "text": s.prompt, "type": "video"}
+            {
+                "file_path": f"{s.path}/rgb.mp4",
+                "text": s.prompt,
+                "type": "video",
+                # VideoX-Fun's bucket sampler reads these; without them it opens every video.
+                "width": config.camera.width,
+                "height": config.camera.height,
+            }
             for s in summaries
             if s.success
         ],

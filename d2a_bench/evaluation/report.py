@@ -87,6 +87,7 @@ def summarise(
         "schema": SCHEMA,
         "method": config["method"],
         "method_label": config["method_label"],
+        "method_config": config.get("method_config", {}),
         "env_id": config["env_id"],
         "suite": config.get("suite"),
         "n_cases": n,

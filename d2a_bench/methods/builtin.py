@@ -100,9 +100,15 @@ class External(VideoGenerator):
     cacheable = False
 
     def __init__(
-        self, videos: str | Path | None = None, label: str | None = None, depth: str = "auto"
+        self,
+        videos: str | Path | None = None,
+        label: str | None = None,
+        depth: str = "auto",
+        resample: str | bool = False,
+        aspect: str | None = None,
     ) -> None:
         from d2a_bench.cases.index import read_case_set
+        from d2a_bench.methods.resampling import Resampling
 
         if videos is None:
             raise InvalidArgumentError("--method external needs --videos DIR (one folder per case id)")
@@ -124,9 +130,16 @@ class External(VideoGenerator):
         self.outputs_depth = depth == "yes"  # type: ignore[misc]
         self.label = label or f"external ({self.videos.name})"  # type: ignore[misc]
         self.cases = read_case_set(self.videos)
+        on = resample if isinstance(resample, bool) else str(resample).lower() in ("1", "yes", "true", "on")
+        if aspect is not None and not on:
+            raise InvalidArgumentError("--resample-aspect applies only with --resample")
+        self.resampling = Resampling(aspect) if on else None
 
     def config(self) -> dict[str, Any]:
-        return {"videos": str(self.videos.resolve()), "depth": self.outputs_depth}
+        config: dict[str, Any] = {"videos": str(self.videos.resolve()), "depth": self.outputs_depth}
+        if self.resampling:  # absent otherwise, so runs made before --resample existed still resume
+            config["resample"] = self.resampling.describe()
+        return config
 
     def inputs_digest(self, case_id: str) -> str:
         from d2a_bench.digests import files_digest
@@ -138,7 +151,17 @@ class External(VideoGenerator):
         return self.cases
 
     def generate(self, case: Case, truth: Video | None = None) -> Video:
-        video = read_external_video(self.videos / case.case_id)
+        from d2a_bench.methods.resampling import ResampleError
+
+        folder = self.videos / case.case_id
+        video = read_external_video(folder)
         if self.outputs_depth and video.depth_m is None:
-            raise MethodError(f"{self.videos / case.case_id} has no depth video (other cases do)")
-        return video if self.outputs_depth else Video(video.rgb)
+            raise MethodError(f"{folder} has no depth video (other cases do)")
+        depth = video.depth_m if self.outputs_depth else None
+        if self.resampling is None:
+            return Video(video.rgb, depth)
+        try:
+            rgb, depth = self.resampling.apply(video.rgb, depth, case.n_frames, (case.width, case.height))
+        except ResampleError as exc:
+            raise MethodError(f"{folder}: {exc}") from exc
+        return Video(rgb, depth)
