@@ -21,15 +21,10 @@ def write_readme(folder: Path, text: str) -> None:
 def canvas_points(case: Case, frames: int) -> list[tuple[int, int]]:
     """The trajectory at ``frames`` instants, as integer points of the 256x256 canvas.
 
-    Rounded to the nearest canvas pixel and kept inside it (0..255): MotionCtrl indexes
-    an array with the point, so 256, the canvas edge, would be out of bounds.
+    Kept inside it (0..255): MotionCtrl indexes an array with the point, so 256, the
+    canvas edge, would be out of bounds.
     """
-    q = resample(case.trajectory, frames)
-    top = CANVAS - 1
-    return [
-        (min(round(x * CANVAS / case.width), top), min(round(y * CANVAS / case.height), top))
-        for x, y in q[:, :2]
-    ]
+    return resized_points(case, frames, (CANVAS, CANVAS))
 
 
 def resized_points(case: Case, frames: int, size: tuple[int, int]) -> list[tuple[int, int]]:
