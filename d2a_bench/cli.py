@@ -101,31 +101,52 @@ def _train_generator(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from d2a_bench.generator.configuration_generator import GeneratorTrainConfig, preset
-    from d2a_bench.generator.training import train_generator
 
-    config = preset(args.config, args.variant)
-    if args.width:
-        if config.backbone != "dit":
-            raise InvalidArgumentError(
-                "--width sets the DiT's width (--config paper); the tiny U-Net has its own"
-            )
-        config = replace(config, dim=args.width)
+    config = preset(args.config, args.variant, pretrained=args.pretrained or "")
+    if config.cogvideox is None and (args.pretrained or args.lora_rank or args.frames or args.image_size):
+        raise InvalidArgumentError(
+            "--pretrained, --lora-rank, --frames and --image-size are for --config paper"
+        )
     asked = (
         ("steps", args.steps),
         ("ae_steps", args.ae_steps),
         ("val_cases", args.val_cases),
         ("val_every", args.val_every),
+        ("batch", args.batch),
     )
     overrides = {k: v for k, v in asked if v is not None}
-    state = train_generator(
-        Path(args.data),
-        Path(args.out),
-        config,
-        GeneratorTrainConfig(**overrides),
-        val_dir=Path(args.val) if args.val else None,
-        autoencoder_from=Path(args.autoencoder_from) if args.autoencoder_from else None,
-        device=args.device,
-    )
+    if config.cogvideox is not None:
+        from d2a_bench.generator.training_cogvideox import paper_train_config, train_cogvideox
+
+        if args.autoencoder_from:
+            raise InvalidArgumentError(
+                "--config paper uses its pretrained folder's VAE, not --autoencoder-from"
+            )
+        cog = replace(config.cogvideox, lora_rank=args.lora_rank, image_size=args.image_size or 320)
+        config = replace(config, cogvideox=cog, frames=args.frames or config.frames)
+        if args.object_encoder == "patch-projection":  # the offline stand-in for DINOv2
+            config = replace(config, object_encoder="patch-projection", object_dim=64)
+        overrides.pop("ae_steps", None)
+        state = train_cogvideox(
+            Path(args.data),
+            Path(args.out),
+            config,
+            paper_train_config(**overrides),
+            val_dir=Path(args.val) if args.val else None,
+            device=args.device,
+        )
+    else:
+        from d2a_bench.generator.training import train_generator
+
+        state = train_generator(
+            Path(args.data),
+            Path(args.out),
+            config,
+            GeneratorTrainConfig(**overrides),
+            val_dir=Path(args.val) if args.val else None,
+            autoencoder_from=Path(args.autoencoder_from) if args.autoencoder_from else None,
+            device=args.device,
+        )
     from d2a_bench.distributed import launched_rank
 
     if launched_rank() != 0:
@@ -372,11 +393,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--config", choices=("tiny", "paper"), default="tiny")
     p.add_argument("--variant", choices=tuple(VARIANTS), default="full", help="conditioning ablation")
     p.add_argument("--steps", type=int, help="denoiser steps (default: GeneratorTrainConfig.steps)")
+    p.add_argument("--batch", type=int, help="videos a step, over all processes (default: the config's)")
     p.add_argument("--ae-steps", type=int, help="autoencoder steps (default: GeneratorTrainConfig.ae_steps)")
     p.add_argument("--val-cases", type=int, help="validation cases sampled (default 4)")
     p.add_argument("--val-every", type=int, help="steps between validations (default 500)")
     p.add_argument("--autoencoder-from", help="reuse this checkpoint's autoencoder (skips stage 1)")
-    p.add_argument("--width", type=int, help="--config paper: override the DiT width (e.g. to try it on CPU)")
+    p.add_argument(
+        "--pretrained",
+        help="--config paper: the pretrained CogVideoX(-Fun) folder (default $D2A_COGVIDEOX_WEIGHTS)",
+    )
+    p.add_argument(
+        "--lora-rank",
+        type=int,
+        default=0,
+        help="--config paper: LoRA adapters of this rank (default 0: all weights)",
+    )
+    p.add_argument("--frames", type=int, help="--config paper: video length (default the paper's 69)")
+    p.add_argument(
+        "--object-encoder",
+        choices=("dinov2", "patch-projection"),
+        default="dinov2",
+        help="--config paper: DINOv2 (the paper's; weights in D2A_DINOV2_WEIGHTS) or the offline stand-in",
+    )
+    p.add_argument(
+        "--image-size", type=int, help="--config paper: square frame side (default the paper's 320)"
+    )
     _add_device_argument(p, "train-generator")
     p.set_defaults(run=_train_generator)
 

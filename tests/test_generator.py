@@ -23,7 +23,6 @@ from d2a_bench.generator.configuration_generator import (
 )
 from d2a_bench.generator.data import load_videos
 from d2a_bench.generator.layers import FusionBlock
-from d2a_bench.generator.modeling_generator import Draw2ActDiT
 from d2a_bench.generator.modeling_unet import Draw2ActUNet, ObjectFusion
 from d2a_bench.generator.pipeline import Draw2ActPipeline, build_denoiser
 from d2a_bench.generator.text_encoder import OfflineTextEncoder, get_text_encoder
@@ -49,19 +48,14 @@ SMALL_UNET = UNetConfig(
     temporal_reach=2,
     train_window=4,
 )
-BACKBONES = ("unet", "dit")
 
 
-def small_config(variant: str = "full", backbone: str = "unet") -> GeneratorConfig:
+def small_config(variant: str = "full") -> GeneratorConfig:
     """A generator small enough to train in seconds (float32, so runs compare exactly)."""
     return GeneratorConfig(
         variant=variant,
-        backbone=backbone,
         unet=SMALL_UNET,
         autoencoder=SMALL_AE,
-        dim=32,
-        depth_layers=1,
-        heads=2,
         text_dim=16,
         object_dim=8,
         sample_steps=2,
@@ -76,14 +70,13 @@ def _inputs(
     n = frames or cfg.frames - 1
     m = 2 if cfg.spec.depth else 1
     size = cfg.autoencoder.latent_size
-    steps = n if cfg.backbone == "unet" else cfg.latent_frames
     return {
         "noisy": torch.randn(batch, m, 4, n, size, size),
         "t": torch.tensor([10, 900][:batch]),
         "reference": torch.randn(batch, 4, size, size),
         "text": torch.randn(batch, 64, 16),
         "text_valid": torch.ones(batch, 64, dtype=torch.bool),
-        "objects": torch.randn(batch, 8, steps, size, size) if cfg.spec.object_features else None,
+        "objects": torch.randn(batch, 8, n, size, size) if cfg.spec.object_features else None,
         "base": torch.randn(batch, m, 4, size, size),
     }
 
@@ -112,12 +105,11 @@ def test_fusion_block_is_the_papers_formula():
     assert torch.allclose(block(h, y), expected, atol=1e-6)
 
 
-@pytest.mark.parametrize("backbone", BACKBONES)
 @pytest.mark.parametrize("variant", list(VARIANTS))
-def test_denoiser_predicts_latents_of_every_generated_frame(variant, backbone):
-    """Both denoisers map noisy (B, M, C, T, h, w) latents to that shape (M = 2 with depth, else 1);
+def test_denoiser_predicts_latents_of_every_generated_frame(variant):
+    """The U-Net maps noisy (B, M, C, T, h, w) latents to that shape (M = 2 with depth, else 1);
     the reference latent, the prompt and the object features all reach the prediction."""
-    cfg = small_config(variant, backbone)
+    cfg = small_config(variant)
     model = build_denoiser(cfg, text_dim=16)
     _wake(model)
     x = _inputs(cfg)
@@ -189,33 +181,19 @@ def test_object_fusion_changes_nothing_where_there_are_no_features():
     assert not torch.allclose(fusion(h, torch.randn(3, 8, 4, 4)), h)
 
 
-def test_paper_config_runs_at_reduced_width():
-    """The paper-scale config (320x320, 49 frames, 2x2 patches) builds and denoises at a CPU-sized width."""
-    cfg = replace(
-        preset("paper"),
-        dim=32,
-        depth_layers=1,
-        heads=1,
-        text_encoder="offline",
-        text_dim=16,
-        object_encoder="patch-projection",
-    )
-    assert preset("paper").dim == 3072 and preset("paper").depth_layers == 42
-    model = Draw2ActDiT(cfg, text_dim=16)
-    size = cfg.autoencoder.latent_size
-    assert size == 40 and cfg.tokens_per_frame == 400
-    noisy = torch.randn(1, 2, 16, 48, size, size)
-    objects = torch.randn(1, 1024, cfg.latent_frames, size, size)
-    with torch.no_grad():
-        out = model(
-            noisy,
-            torch.tensor([500]),
-            torch.randn(1, 16, size, size),
-            torch.randn(1, 64, 16),
-            torch.ones(1, 64, dtype=torch.bool),
-            objects,
-        )
-    assert out.shape == noisy.shape
+def test_paper_preset_is_the_papers_shape_on_a_pretrained_cogvideox():
+    """--config paper: 69 frames at 320x320 on the pretrained CogVideoX, DINOv2 and its own T5; the
+    removed DiT's checkpoints are refused with what to do."""
+    cfg = preset("paper", pretrained="/weights")
+    assert cfg.backbone == "cogvideox" and cfg.cogvideox is not None
+    assert (cfg.frames, cfg.image_size, cfg.object_grid, cfg.object_frames) == (69, 320, 40, 18)
+    assert cfg.object_encoder == "dinov2" and cfg.cogvideox.pretrained == "/weights"
+    assert GeneratorConfig.from_dict(cfg.to_dict()) == cfg
+    old = {**small_config().to_dict(), "backbone": "dit", "dim": 192, "patch": 8}
+    with pytest.raises(InvalidArgumentError, match="DiT"):
+        GeneratorConfig.from_dict(old)
+    with pytest.raises(InvalidArgumentError, match="4k"):
+        replace(cfg, frames=50)
 
 
 def test_offline_text_encoder_keeps_numbers_near_their_neighbours():
@@ -256,16 +234,13 @@ def test_first_frame_variants_see_no_coordinates(case):
             assert cond.object_features is not None
             assert cond.object_features.shape == (8, 48, 16, 16)  # one time step a generated frame
             assert cond.object_features.any()
-            dit = case_conditions(case, small_config(name, "dit")).object_features
-            assert dit is not None and dit.shape == (8, 12, 16, 16)  # one a DiT token frame
         else:
             assert cond.object_features is None
 
 
-@pytest.mark.parametrize("backbone", BACKBONES)
-def test_pipeline_makes_a_video_of_the_case(case, backbone):
+def test_pipeline_makes_a_video_of_the_case(case):
     """Untrained weights still give a video of the right shape, frame 0 the case's, depth in range."""
-    cfg = small_config(backbone=backbone)
+    cfg = small_config()
     text = Draw2ActPipeline.text_encoder(cfg)
     pipe = Draw2ActPipeline(cfg, FrameAutoencoder(cfg.autoencoder), build_denoiser(cfg, text.dim), text)
     video = pipe.generate(case, seed=1)

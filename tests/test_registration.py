@@ -26,7 +26,7 @@ def test_every_yaml_is_registered():
     """Importing d2a_bench registers one id per YAML file, with the episode's time limit."""
     ids = {p.stem for p in envs_dir().glob("*.yaml")}
     assert ids <= set(gymnasium.registry)
-    assert {"D2A-PickPlace-v0", "D2A-PickPlace-320-v0"} <= ids
+    assert {"D2A-PickPlace-v0", "D2A-PickPlace-320-v0", "D2A-PickPlace-Paper-v0"} <= ids
     for env_id in ids:
         frames = d2a_bench.get_env_config(env_id).episode.frames
         assert gymnasium.spec(env_id).max_episode_steps == frames - 1

@@ -58,11 +58,10 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
 
 
 def _backbone(cfg: dict[str, Any]) -> str:
-    if cfg.get("backbone", "dit") == "dit":
-        return (
-            f"DiT: width {cfg['dim']}, {cfg['depth_layers']} blocks, {cfg['heads']} heads, patches "
-            f"{cfg['temporal_patch']}x{cfg['patch']}x{cfg['patch']} latent cells"
-        )
+    if cfg.get("backbone") == "cogvideox":
+        c = cfg["cogvideox"]
+        folder = c["pretrained"] or "$D2A_COGVIDEOX_WEIGHTS"
+        return f"pretrained CogVideoX ({folder}), LoRA rank {c['lora_rank']}"
     u = cfg["unet"]
     return (
         f"video U-Net: widths {'/'.join(map(str, u['widths']))}, {u['blocks']} residual blocks a level, "

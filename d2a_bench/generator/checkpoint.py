@@ -8,7 +8,7 @@ from typing import Any
 import torch
 
 from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
-from d2a_bench.errors import CheckpointError
+from d2a_bench.errors import CheckpointError, InvalidArgumentError
 from d2a_bench.generator.configuration_generator import GeneratorConfig
 from d2a_bench.generator.pipeline import Draw2ActPipeline, build_denoiser
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
@@ -53,8 +53,9 @@ def read_checkpoint(path: Path) -> dict[str, Any]:
     return ckpt
 
 
-def load_generator(name_or_path: str | Path, threads: int | None = None) -> Draw2ActPipeline:
-    """A trained generator, by shipped variant name (``full``, ...) or checkpoint path."""
+def load_generator(name_or_path: str | Path, threads: int | None = None) -> Any:
+    """A trained generator, by shipped variant name (``full``, ...) or checkpoint path: a
+    ``Draw2ActPipeline`` (tiny config) or a ``CogVideoXDraw2ActPipeline`` (paper config)."""
     from d2a_bench.generator.configuration_generator import VARIANTS
 
     path = resolve_generator(name_or_path)
@@ -67,7 +68,12 @@ def load_generator(name_or_path: str | Path, threads: int | None = None) -> Draw
     ckpt = read_checkpoint(path)
     if threads:
         torch.set_num_threads(threads)
-    cfg = GeneratorConfig.from_dict(ckpt["generator_config"])
+    try:
+        cfg = GeneratorConfig.from_dict(ckpt["generator_config"])
+    except InvalidArgumentError as exc:
+        raise GeneratorCheckpointError(f"{path}: {exc}") from None
+    if cfg.backbone == "cogvideox":
+        return load_cogvideox_generator(path, ckpt, cfg)
     text = Draw2ActPipeline.text_encoder(cfg)
     model = build_denoiser(cfg, text.dim)
     model.load_state_dict({k: v.float() for k, v in ckpt["model"].items()})
@@ -76,17 +82,56 @@ def load_generator(name_or_path: str | Path, threads: int | None = None) -> Draw
     return Draw2ActPipeline(cfg, ae, model, text)
 
 
+def load_cogvideox_generator(path: Path, ckpt: dict[str, Any], cfg: GeneratorConfig) -> Any:
+    """A paper-config checkpoint on top of its pretrained folder: the folder it was trained on when
+    it is still there, else ``$D2A_COGVIDEOX_WEIGHTS``; the transformer's config must match."""
+    import os
+
+    from d2a_bench.generator.modeling_cogvideox import transformer_config
+    from d2a_bench.generator.pipeline_cogvideox import (
+        WEIGHTS_ENV,
+        CogVideoXDraw2ActPipeline,
+        build_model,
+        load_pretrained,
+    )
+    from d2a_bench.generator.training_cogvideox import load_trained
+
+    recorded = ckpt.get("pretrained", {})
+    folder = recorded.get("folder", "")
+    if not folder or not Path(folder).is_dir():
+        folder = os.environ.get(WEIGHTS_ENV, "") or folder
+    assert cfg.cogvideox is not None
+    parts = load_pretrained(folder, dtype=cfg.cogvideox.dtype)
+    config = recorded.get("transformer_config")
+    if config is not None and transformer_config(parts.transformer) != config:
+        raise GeneratorCheckpointError(
+            f"{path} was trained on another transformer than {parts.folder}/transformer (its config differs)"
+        )
+    model = build_model(cfg, parts).to(cfg.cogvideox.dtype)
+    load_trained(model, ckpt["model"])
+    model.eval()
+    return CogVideoXDraw2ActPipeline(cfg, parts, model)
+
+
 def export_release(checkpoint: Path, release: Path) -> Path:
     """A shippable copy: weights in float16 (sampling runs in float32), configs and logs, no optimizer."""
     ckpt = read_checkpoint(checkpoint)
-    keep = {
+    keep: dict[str, Any] = {
         k: ckpt[k]
-        for k in ("schema", "generator_config", "train_config", "state", "train_seeds", "val_seeds")
+        for k in (
+            "schema",
+            "generator_config",
+            "train_config",
+            "state",
+            "train_seeds",
+            "val_seeds",
+            "pretrained",
+        )
+        if k in ckpt
     }
-    keep["model"] = {k: v.half() if v.is_floating_point() else v for k, v in ckpt["model"].items()}
-    keep["autoencoder"] = {
-        k: v.half() if v.is_floating_point() else v for k, v in ckpt["autoencoder"].items()
-    }
+    for part in ("model", "autoencoder"):  # a paper-config checkpoint has no autoencoder of its own
+        if part in ckpt:
+            keep[part] = {k: v.half() if v.is_floating_point() else v for k, v in ckpt[part].items()}
     release.parent.mkdir(parents=True, exist_ok=True)
     save_checkpoint(release, keep)
     return release

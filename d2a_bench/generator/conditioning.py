@@ -33,7 +33,7 @@ class Conditions:
     prompt: str
     object_features: NDArray[np.float32] | None
     """(C, n, h, w): the object's features along the trajectory, one time step per generated frame
-    (U-Net) or token frame (DiT), on the latent grid; None for variants without them."""
+    (U-Net) or latent frame (CogVideoX), on the latent grid; None for variants without them."""
     first_rgb: NDArray[np.uint8]
     """(H, W, 3) the case's first frame, the base the denoiser's output is added to."""
     first_depth: NDArray[np.float32]
@@ -52,12 +52,14 @@ def case_conditions(case: Case, config: GeneratorConfig, encoder: ObjectEncoder 
     prompt = case.prompt if spec.coordinates_in_prompt else strip_coordinates(case.prompt)
     features = None
     if spec.object_features:
-        size = config.autoencoder.latent_size
-        # Frames 1 .. N-1 are generated, so features cover those frames only.
+        size = config.object_grid
+        # The U-Net generates frames 1 .. N-1, so its features cover those frames only; CogVideoX's
+        # latent frames start with frame 0's (latent k ends at frame 4k: the k-th of 0, 4, 8 ...).
+        traj = case.trajectory if config.cogvideox is not None else case.trajectory[1:]
         features = propagate_features(
             case.first_rgb,
             case.mask,
-            case.trajectory[1:],
+            traj,
             encoder or object_encoder(config),
             latent_size=(size, size),
             latent_frames=config.object_frames,

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
 from d2a_bench.errors import InvalidArgumentError
@@ -41,9 +41,46 @@ def get_variant(name: str) -> Variant:
     return VARIANTS[name]
 
 
-BACKBONES = ("unet", "dit")
-"""``unet``: the tiny config's video U-Net (``modeling_unet``); ``dit``: the paper config's DiT
-(``modeling_generator``)."""
+BACKBONES = ("unet", "cogvideox")
+"""``unet``: the tiny config's video U-Net (``modeling_unet``), trained from scratch;
+``cogvideox``: the paper config, diffusers' pretrained CogVideoX with the paper's changes
+(``modeling_cogvideox``)."""
+
+REMOVED_BACKBONES = {"dit": "the home-made DiT of d2a-bench 0.1 (replaced by the pretrained CogVideoX)"}
+"""Backbones older checkpoints may name, and why they no longer load."""
+
+
+@dataclass(frozen=True)
+class CogVideoXConfig:
+    """The ``paper`` config's backbone: a pretrained CogVideoX(-Fun) folder and how to fine-tune it."""
+
+    pretrained: str = ""
+    """The diffusers folder (``transformer/``, ``vae/``, ``text_encoder/``, ``tokenizer/``,
+    ``scheduler/``); empty: ``$D2A_COGVIDEOX_WEIGHTS``. Recorded in checkpoints, which hold only
+    the trained parameters on top of it."""
+    image_size: int = 320
+    """Square frames (the paper: 320x320); a multiple of the VAE's 8 x the patch size 2."""
+    lora_rank: int = 0
+    """0: fine-tune the whole transformer (the paper); > 0: LoRA adapters of this rank on its
+    attention projections (``peft``), the rest frozen, for a single GPU."""
+    gradient_checkpointing: bool = True
+    weights_dtype: str = "bfloat16"
+    """The transformer's weights (and with them gradients and AdamW state) in ``bfloat16`` or
+    ``float32``. Per parameter that is 8 or 16 bytes: for the 6.0 B parameters of the paper
+    config 48 GB or 96 GB a GPU under data parallelism, so full fine-tuning on 80 GB GPUs needs
+    bfloat16 (``benchmarks/bench_paper_config.py``)."""
+
+    @property
+    def dtype(self) -> Any:
+        import torch
+
+        if self.weights_dtype not in ("bfloat16", "float32"):
+            raise InvalidArgumentError("weights_dtype is bfloat16 or float32")
+        return torch.bfloat16 if self.weights_dtype == "bfloat16" else torch.float32
+
+    @staticmethod
+    def from_dict(data: dict[str, Any]) -> CogVideoXConfig:
+        return CogVideoXConfig(**data)
 
 
 @dataclass(frozen=True)
@@ -82,30 +119,24 @@ class GeneratorConfig:
 
     variant: str = "full"
     backbone: str = "unet"
-    """``unet`` (the ``tiny`` config) or ``dit`` (the ``paper`` config; see :data:`BACKBONES`)."""
+    """``unet`` (the ``tiny`` config) or ``cogvideox`` (the ``paper`` config; see :data:`BACKBONES`)."""
     unet: UNetConfig = field(default_factory=UNetConfig)
+    cogvideox: CogVideoXConfig | None = None
+    """The ``cogvideox`` backbone's settings (None for the U-Net)."""
     autoencoder: AutoencoderConfig = field(
         default_factory=lambda: AutoencoderConfig(latent_channels=4, widths=(32, 64))
     )
-    """The generator's autoencoder: the policy's architecture at 4x spatial compression, 4
+    """The U-Net's autoencoder: the policy's architecture at 4x spatial compression, 4
     channels (32x32x4 latents at 128x128). The policy's own (8x, 8 channels) dissolved the
-    5-pixel objects; 8x with 16 channels kept less of them than this after the same training."""
+    5-pixel objects; 8x with 16 channels kept less of them than this after the same training.
+    Unused by ``cogvideox``, whose VAE comes with its pretrained folder."""
     frames: int = 49
     """Video length; frame 0 is the case's first frame, frames 1 .. frames-1 are generated."""
-    temporal_patch: int = 4
-    """DiT: frames per token (CogVideoX's VAE compresses time 4x; here the patch embedding does)."""
-    patch: int = 8
-    """DiT: latent pixels per token side (8 on the 32x32 latent grid: 4x4 tokens per token frame)."""
-    dim: int = 192
-    """DiT: token width."""
-    depth_layers: int = 8
-    """DiT: transformer blocks."""
-    heads: int = 4
-    mlp_ratio: float = 4.0
     text_dim: int = 64
     """Width of the text encoder's token features."""
     text_encoder: str = "offline"
-    """``offline`` (the default, no weights) or ``t5`` (local T5 weights, see ``text_encoder``)."""
+    """U-Net: ``offline`` (the default, no weights) or ``t5`` (local T5 weights, see
+    ``text_encoder``). ``cogvideox`` always uses its folder's own T5."""
     object_encoder: str = "patch-projection"
     """``patch-projection`` (offline default) or ``dinov2`` (local weights)."""
     object_dim: int = 64
@@ -113,7 +144,7 @@ class GeneratorConfig:
     train_timesteps: int = 1000
     beta_schedule: str = "squaredcos_cap_v2"
     sample_steps: int = 8
-    """Sampler steps at inference (DPM-Solver++)."""
+    """Sampler steps at inference (U-Net: DPM-Solver++; ``cogvideox``: its folder's scheduler)."""
     noise_sharing: float = 0.5
     """Fraction of the noise's variance shared by all frames of a video (0: independent frames).
     Measured (``benchmarks/bench_generator_design.py``, equal CPU time): 0.5 lowered the trajectory
@@ -131,13 +162,13 @@ class GeneratorConfig:
             raise InvalidArgumentError(
                 f"unknown backbone {self.backbone!r}; choose one of {', '.join(BACKBONES)}"
             )
-        if self.backbone == "dit":
-            if (self.frames - 1) % self.temporal_patch:
-                raise InvalidArgumentError("frames - 1 must be a multiple of temporal_patch")
-            if self.autoencoder.latent_size % self.patch:
-                raise InvalidArgumentError("the latent size must be a multiple of the patch size")
-            if self.dim % self.heads:
-                raise InvalidArgumentError("dim must be a multiple of heads")
+        if self.backbone == "cogvideox":
+            if self.cogvideox is None:
+                raise InvalidArgumentError("the cogvideox backbone needs its CogVideoXConfig")
+            if (self.frames - 1) % 4:
+                raise InvalidArgumentError("CogVideoX's VAE needs 4k + 1 frames (49, 69, ...)")
+            if self.cogvideox.image_size % 16:
+                raise InvalidArgumentError("CogVideoX's image size must be a multiple of 16")
         else:
             levels = len(self.unet.widths)
             if self.autoencoder.latent_size % 2 ** (levels - 1):
@@ -156,57 +187,67 @@ class GeneratorConfig:
         return get_variant(self.variant)
 
     @property
-    def latent_frames(self) -> int:
-        """DiT: token frames per generated modality."""
-        return (self.frames - 1) // self.temporal_patch
+    def image_size(self) -> int:
+        """Side of the square frames the generator makes."""
+        return self.cogvideox.image_size if self.cogvideox is not None else self.autoencoder.image_size
+
+    @property
+    def object_grid(self) -> int:
+        """Side of the latent grid the object features are placed on."""
+        if self.cogvideox is not None:
+            return self.cogvideox.image_size // 8  # CogVideoX's VAE: 8x spatial compression
+        return self.autoencoder.latent_size
 
     @property
     def object_frames(self) -> int:
-        """Time steps of the object features: one a generated frame (U-Net) or a token frame (DiT)."""
-        return self.frames - 1 if self.backbone == "unet" else self.latent_frames
+        """Time steps of the object features: one a generated frame (U-Net), or one a CogVideoX
+        latent frame, frame 0's included (latent k ends at frame 4k)."""
+        return self.frames - 1 if self.cogvideox is None else (self.frames - 1) // 4 + 1
 
     @property
     def train_window(self) -> int:
-        """Generated frames in one training sample: a window (U-Net) or the whole video (DiT)."""
+        """Generated frames in one training sample: a window (U-Net) or the whole video."""
         return self.unet.train_window if self.backbone == "unet" else self.frames - 1
-
-    @property
-    def tokens_per_frame(self) -> int:
-        return (self.autoencoder.latent_size // self.patch) ** 2
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
 
     @staticmethod
     def from_dict(data: dict[str, Any]) -> GeneratorConfig:
-        """From :meth:`to_dict`; checkpoints from before the U-Net (no ``backbone``) hold a DiT."""
-        data = {**data, "autoencoder": AutoencoderConfig.from_dict(data["autoencoder"])}
-        data.setdefault("backbone", "dit")
+        """From :meth:`to_dict`, also of checkpoints written before a field was added or removed."""
+        backbone = data.get("backbone", "dit")  # checkpoints from before the U-Net hold a DiT
+        if backbone in REMOVED_BACKBONES:
+            raise InvalidArgumentError(
+                f"a checkpoint of {REMOVED_BACKBONES[backbone]}: it no longer loads; retrain it with "
+                "d2a-bench train-generator (--config tiny, or --config paper on a pretrained CogVideoX)"
+            )
+        known = {f.name for f in fields(GeneratorConfig)}
+        data = {k: v for k, v in data.items() if k in known}  # the DiT's width, depth, patches ...
+        data["autoencoder"] = AutoencoderConfig.from_dict(data["autoencoder"])
         data.setdefault("bf16", False)  # they sampled in float32
         data.setdefault("noise_sharing", 0.0)  # with independent noise a frame
         if "unet" in data:
             data["unet"] = UNetConfig.from_dict(data["unet"])
+        if data.get("cogvideox") is not None:
+            data["cogvideox"] = CogVideoXConfig.from_dict(data["cogvideox"])
         return GeneratorConfig(**data)
 
 
-def preset(name: str, variant: str = "full") -> GeneratorConfig:
-    """``tiny`` (a video U-Net that trains on 2 CPU cores) or ``paper`` (the paper's scale).
+def preset(name: str, variant: str = "full", pretrained: str = "") -> GeneratorConfig:
+    """``tiny`` (a video U-Net that trains on 2 CPU cores) or ``paper`` (the paper's model).
 
-    ``paper``: 49 frames at 320x320, a 42-layer DiT of width 3072 with 48 heads (CogVideoX-Fun-5B's
-    transformer), 2x2 latent patches, T5 text features and DINOv2 object features; for GPUs.
+    ``paper``: a pretrained CogVideoX-Fun-5B fine-tuned with the paper's changes (see
+    ``modeling_cogvideox``), 69 frames at 320x320 (its implementation details; the env
+    ``D2A-PickPlace-Paper-v0``), DINOv2 object features, its scheduler's 50 steps; for GPUs.
     """
     if name == "tiny":
         return GeneratorConfig(variant=variant)
     if name == "paper":
         return GeneratorConfig(
             variant=variant,
-            backbone="dit",
-            autoencoder=AutoencoderConfig(image_size=320, latent_channels=16, widths=(64, 128, 256)),
-            patch=2,
-            dim=3072,
-            depth_layers=42,
-            heads=48,
-            text_dim=4096,
+            backbone="cogvideox",
+            cogvideox=CogVideoXConfig(pretrained=pretrained, image_size=320),
+            frames=69,
             text_encoder="t5",
             object_encoder="dinov2",
             object_dim=1024,

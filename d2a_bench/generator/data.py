@@ -40,11 +40,10 @@ def load_videos(root: Path, config: GeneratorConfig, limit: int | None = None) -
     depth_cfg = DepthConfig(config.depth_near_m, config.depth_far_m)
     rgb, dep, mask, joints, cases, seeds = [], [], [], [], [], []
     for ep in iter_episodes(Path(root)):
-        if ep.n_frames != config.frames or ep.rgb.shape[1] != config.autoencoder.image_size:
+        if ep.n_frames != config.frames or ep.rgb.shape[1] != config.image_size:
             raise DatasetError(
                 f"{root}: episodes of {ep.n_frames} frames at {ep.rgb.shape[2]}x{ep.rgb.shape[1]}; the "
-                f"generator config wants {config.frames} at {config.autoencoder.image_size}x"
-                f"{config.autoencoder.image_size}"
+                f"generator config wants {config.frames} at {config.image_size}x{config.image_size}"
             )
         rgb.append(ep.rgb)
         dep.append(relative_depth(ep.depth_m, depth_cfg).astype(np.float16))

@@ -16,9 +16,9 @@ import torch
 from numpy.typing import NDArray
 
 from d2a_bench.conditioning.case import Case
+from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.generator.conditioning import Conditions, case_conditions, object_encoder
 from d2a_bench.generator.configuration_generator import GeneratorConfig
-from d2a_bench.generator.modeling_generator import Draw2ActDiT
 from d2a_bench.generator.modeling_unet import Draw2ActUNet
 from d2a_bench.generator.text_encoder import TextEncoder, get_text_encoder
 from d2a_bench.methods.base import Video
@@ -40,12 +40,16 @@ def sampler(config: GeneratorConfig) -> Any:
     return DPMSolverMultistepScheduler(**noise_schedule(config), algorithm_type="dpmsolver++")
 
 
-Denoiser = Draw2ActDiT | Draw2ActUNet
+Denoiser = Draw2ActUNet
+"""The tiny config's denoiser (the paper config's is ``modeling_cogvideox.Draw2ActCogVideoX``)."""
 
 
 def build_denoiser(config: GeneratorConfig, text_dim: int) -> Denoiser:
-    """The config's backbone, untrained."""
-    return Draw2ActUNet(config, text_dim) if config.backbone == "unet" else Draw2ActDiT(config, text_dim)
+    """The tiny config's U-Net, untrained (the paper config builds on a pretrained folder instead:
+    ``pipeline_cogvideox.build_model``)."""
+    if config.backbone != "unet":
+        raise InvalidArgumentError(f"the {config.backbone} backbone is built from pretrained weights")
+    return Draw2ActUNet(config, text_dim)
 
 
 def initial_noise(shape: tuple[int, ...], sharing: float, generator: torch.Generator) -> torch.Tensor:

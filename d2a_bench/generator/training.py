@@ -330,7 +330,8 @@ def read_resumable(out: Path, cfg: GeneratorConfig) -> dict[str, Any] | None:
     if not out.is_file():
         return None
     ckpt = load_checkpoint(out)
-    if ckpt.get("schema") != GENERATOR_SCHEMA or ckpt.get("generator_config") != cfg.to_dict():
+    # Compared as configs, so that a field added since (at its default) does not count as a change.
+    if ckpt.get("schema") != GENERATOR_SCHEMA or GeneratorConfig.from_dict(ckpt["generator_config"]) != cfg:
         raise InvalidArgumentError(f"{out} was trained with another config or variant; choose a new --out")
     if "optimizer" not in ckpt:
         raise InvalidArgumentError(

@@ -56,7 +56,7 @@ class Ours(VideoGenerator):
         }
 
     def generate(self, case: Case, truth: Video | None = None) -> Video:
-        size = self.pipeline.config.autoencoder.image_size
+        size = self.pipeline.config.image_size
         if (case.height, case.width) != (size, size):
             raise MethodError(
                 f"this generator makes {size}x{size} videos; the case is {case.width}x{case.height}"

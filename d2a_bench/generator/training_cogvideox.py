@@ -1,0 +1,266 @@
+"""``train-generator --config paper``: fine-tune a pretrained CogVideoX with the paper's changes.
+
+As the paper (Implementation details): AdamW, the pretrained model's own
+objective, data parallel over GPUs. The objective is what the folder's
+scheduler defines (``prediction_type``): for CogVideoX(-Fun) v-prediction,
+the target ``sqrt(a_t) eps - sqrt(1 - a_t) x0``; for an epsilon checkpoint,
+the noise. Timesteps are uniform over the scheduler's training steps, the
+loss is the mean squared error over the generated latents (RGB and depth,
+not the reference frame), and the VAE and T5 are frozen.
+
+Memory: bfloat16 autocast (``config.bf16``), gradient checkpointing of every
+transformer block (``CogVideoXConfig.gradient_checkpointing``), and episodes
+read from disk a batch at a time (50K videos of 69 frames do not fit in
+memory). ``CogVideoXConfig.lora_rank`` trains LoRA adapters instead of the
+whole transformer.
+
+A checkpoint holds only what training changes (the transformer's weights or
+its adapters, the fusion blocks, the object projection), the optimizer, and
+the folder it was trained on; the pretrained folder supplies the rest when it
+is loaded (``generator.checkpoint.load_generator``).
+"""
+
+from __future__ import annotations
+
+import json
+import random
+import time
+from pathlib import Path
+from typing import Any
+
+import torch
+from tqdm import tqdm
+
+from d2a_bench import distributed
+from d2a_bench.camera import relative_depth
+from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
+from d2a_bench.conditioning.case import case_from_episode
+from d2a_bench.config import DepthConfig
+from d2a_bench.dataset.reader import episode_folders, read_episode
+from d2a_bench.errors import DatasetError, InvalidArgumentError
+from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA
+from d2a_bench.generator.conditioning import case_conditions
+from d2a_bench.generator.configuration_generator import GeneratorConfig, GeneratorTrainConfig
+from d2a_bench.generator.modeling_cogvideox import transformer_config
+from d2a_bench.generator.pipeline_cogvideox import (
+    CogVideoXDraw2ActPipeline,
+    build_model,
+    load_pretrained,
+)
+from d2a_bench.policy.training import cosine_lr
+
+
+def paper_train_config(**overrides: Any) -> GeneratorTrainConfig:
+    """Training settings for the paper config: the paper's 50K AdamW steps, a fine-tuning learning
+    rate, batch 8 (one video per GPU on 8 GPUs), checkpoints every 1000 steps."""
+    base: dict[str, Any] = {
+        "steps": 50000,
+        "batch": 8,
+        "lr": 2e-5,
+        "weight_decay": 1e-4,
+        "warmup_steps": 500,
+        "val_every": 5000,
+        "checkpoint_every": 1000,
+    }
+    return GeneratorTrainConfig(**{**base, **overrides})
+
+
+class EpisodeStream:
+    """A dataset's successful episodes, read from disk a batch at a time (seeded order)."""
+
+    def __init__(self, root: Path, config: GeneratorConfig) -> None:
+        self.folders = [
+            f for f in episode_folders(root) if json.loads((f / "episode.json").read_text())["success"]
+        ]
+        if not self.folders:
+            raise DatasetError(f"{root} holds no successful episodes to train on")
+        self.config = config
+        self.seeds = [int(json.loads((f / "episode.json").read_text())["seed"]) for f in self.folders]
+
+    def read(self, index: int) -> Any:
+        ep = read_episode(self.folders[index])
+        cfg = self.config
+        if ep.n_frames != cfg.frames or ep.rgb.shape[1:3] != (cfg.image_size, cfg.image_size):
+            raise DatasetError(
+                f"{self.folders[index]}: {ep.n_frames} frames at {ep.rgb.shape[2]}x{ep.rgb.shape[1]}; the "
+                f"paper config wants {cfg.frames} at {cfg.image_size}x{cfg.image_size} (generate its "
+                "dataset with --env D2A-PickPlace-Paper-v0, or set frames / image_size)"
+            )
+        return ep
+
+
+def train_cogvideox(
+    data_dir: Path,
+    out: Path,
+    config: GeneratorConfig,
+    train: GeneratorTrainConfig | None = None,
+    val_dir: Path | None = None,
+    progress: bool = True,
+    device: str = "auto",
+) -> dict[str, Any]:
+    """Fine-tunes (or resumes) the paper-config checkpoint ``out``; data-parallel under ``torchrun``."""
+    workers = distributed.start(device)
+    try:
+        return _train(data_dir, out, config, train or paper_train_config(), val_dir, progress, workers)
+    finally:
+        distributed.stop(workers)
+
+
+def _train(
+    data_dir: Path,
+    out: Path,
+    cfg: GeneratorConfig,
+    train: GeneratorTrainConfig,
+    val_dir: Path | None,
+    progress: bool,
+    workers: distributed.Workers,
+) -> dict[str, Any]:
+    from d2a_bench.generator.data import load_videos
+    from d2a_bench.generator.validation import validate
+
+    assert cfg.cogvideox is not None
+    torch.manual_seed(train.seed)
+    mine = workers.share(train.batch)
+    progress = progress and workers.is_main
+    resumed = _resumable(out, cfg)
+    data = EpisodeStream(Path(data_dir), cfg)
+    val = load_videos(Path(val_dir), cfg, limit=train.val_cases) if val_dir else None
+    if val is not None and set(val.seeds) & set(data.seeds):
+        raise InvalidArgumentError("the validation dataset shares seeds with the training dataset")
+
+    start = time.monotonic()
+    parts = load_pretrained(cfg.cogvideox.pretrained, dtype=cfg.cogvideox.dtype)
+    load_s = time.monotonic() - start
+    model = build_model(cfg, parts).to(cfg.cogvideox.dtype)  # the new layers as the pretrained ones
+    if cfg.cogvideox.gradient_checkpointing:
+        model.transformer.enable_gradient_checkpointing()
+    pipe = CogVideoXDraw2ActPipeline(cfg, parts, model).to(workers.device)
+    params = [p for p in model.parameters() if p.requires_grad]
+    opt = torch.optim.AdamW(params, lr=train.lr, weight_decay=train.weight_decay)
+    state: dict[str, Any] = {"step": 0, "log": [], "wall_s": 0.0, "cpu_s": 0.0, "complete": False}
+    if resumed is not None:
+        load_trained(model, resumed["model"])
+        opt.load_state_dict(resumed["optimizer"])
+        state = resumed["state"]
+    state["load_s"] = load_s
+    model.train()
+    net = workers.wrap(model)
+    noise_schedule = parts.scheduler()
+    alphas = noise_schedule.alphas_cumprod.float().to(workers.device)  # float64 in the scheduler
+    timesteps = int(noise_schedule.config.num_train_timesteps)
+    depth_cfg = DepthConfig(cfg.depth_near_m, cfg.depth_far_m)
+
+    def checkpoint() -> None:
+        if not workers.is_main:
+            return
+        save_checkpoint(
+            out,
+            {
+                "schema": GENERATOR_SCHEMA,
+                "generator_config": cfg.to_dict(),
+                "train_config": train.to_dict(),
+                "pretrained": {
+                    "folder": str(parts.folder),
+                    "transformer_config": transformer_config(parts.transformer),
+                },
+                "model": model.trained_state(),
+                "optimizer": opt.state_dict(),
+                "state": state,
+                "train_seeds": data.seeds,
+                "val_seeds": list(val.seeds) if val else [],
+            },
+        )
+
+    if state["complete"] and state["step"] < train.steps:
+        state["complete"] = False
+    rng = random.Random(train.seed + 104729 * state["step"])
+    gen = torch.Generator().manual_seed(train.seed + 7 * state["step"])
+    started = time.monotonic() - state["wall_s"]
+    cpu_started = time.process_time() - state.get("cpu_s", 0.0)
+    bar = tqdm(total=train.steps, initial=state["step"], desc=f"paper {cfg.variant}", disable=not progress)
+    running = None
+    while state["step"] < train.steps:
+        # Every process draws the global batch (the generators stay in step) and reads its slice.
+        indices = [rng.randrange(len(data.folders)) for _ in range(train.batch)][mine]
+        latents, conditions = [], []
+        for i in indices:
+            ep = data.read(i)
+            depth = relative_depth(ep.depth_m, depth_cfg) if cfg.spec.depth else None
+            latents.append(pipe.encode_videos(ep.rgb, depth))
+            conditions.append(case_conditions(case_from_episode(ep, f"seed_{ep.seed}")[0], cfg, pipe.objects))
+        x0 = torch.cat(latents).to(workers.device)
+        noise_all = torch.randn((train.batch, *x0.shape[1:]), generator=gen)
+        t_all = torch.randint(0, timesteps, (train.batch,), generator=gen)
+        noise, t = noise_all[mine].to(workers.device), t_all[mine].to(workers.device)
+        cond = pipe.condition_tensors(conditions)
+        a = alphas[t].view(-1, 1, 1, 1, 1, 1)
+        xt = a.sqrt() * x0 + (1 - a).sqrt() * noise
+        target = a.sqrt() * noise - (1 - a).sqrt() * x0 if parts.prediction_type == "v_prediction" else noise
+        for group in opt.param_groups:
+            group["lr"] = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
+        objects = None if cond["objects"] is None else cond["objects"].to(workers.device)
+        with torch.autocast(workers.device.type, dtype=torch.bfloat16, enabled=cfg.bf16):
+            pred = net(xt, t, cond["reference"], cond["text"], objects)
+        loss = (pred.float() - target).pow(2).mean()
+        opt.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(params, 1.0)
+        opt.step()
+        state["step"] += 1
+        value = workers.mean(loss.detach())
+        running = value if running is None else 0.98 * running + 0.02 * value
+        bar.update()
+        bar.set_postfix(loss=f"{running:.4f}")
+        last = state["step"] >= train.steps
+        entry: dict[str, Any] = {"step": state["step"], "loss": running}
+        if val is not None and workers.is_main and (state["step"] % train.val_every == 0 or last):
+            model.eval()
+            entry |= validate(pipe, val, out.with_name(out.stem + ".samples"), state["step"])  # type: ignore[arg-type]
+            model.train()
+        if "val_pixel_l1" in entry or state["step"] % train.checkpoint_every == 0 or last:
+            state["log"].append({**entry, "cpu_s": time.process_time() - cpu_started})
+        if state["step"] % train.checkpoint_every == 0 or last:
+            state["wall_s"] = time.monotonic() - started
+            state["cpu_s"] = time.process_time() - cpu_started
+            state["complete"] = last
+            checkpoint()
+    bar.close()
+    state["wall_s"] = time.monotonic() - started
+    state["cpu_s"] = time.process_time() - cpu_started
+    state["complete"] = True
+    checkpoint()
+    workers.barrier()
+    return state
+
+
+def load_trained(model: torch.nn.Module, trained: dict[str, torch.Tensor]) -> None:
+    """Puts a checkpoint's trained parameters into a model built from the pretrained folder."""
+    own = dict(model.named_parameters())
+    unknown = sorted(set(trained) - set(own))
+    if unknown:
+        raise InvalidArgumentError(
+            f"the checkpoint's parameters {unknown[:3]}... are not in this model: another transformer, "
+            "variant or LoRA rank"
+        )
+    with torch.no_grad():
+        for name, value in trained.items():
+            own[name].copy_(value.to(own[name].dtype))
+
+
+def _resumable(out: Path, cfg: GeneratorConfig) -> dict[str, Any] | None:
+    if not out.is_file():
+        return None
+    ckpt = load_checkpoint(out)
+    if ckpt.get("schema") != GENERATOR_SCHEMA or GeneratorConfig.from_dict(ckpt["generator_config"]) != cfg:
+        raise InvalidArgumentError(f"{out} was trained with another config or variant; choose a new --out")
+    if "optimizer" not in ckpt:
+        raise InvalidArgumentError(
+            f"{out} is a release checkpoint (no optimizer state) and cannot be resumed"
+        )
+    return ckpt
+
+
+def trained_parameters(model: torch.nn.Module) -> tuple[int, int]:
+    """(trained, total) parameter counts."""
+    total = sum(p.numel() for p in model.parameters())
+    return sum(p.numel() for p in model.parameters() if p.requires_grad), total
