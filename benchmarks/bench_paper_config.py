@@ -113,7 +113,10 @@ def main() -> None:
     rows = (
         ("full fine-tuning, float32 weights (4 + 4 + 8 bytes a parameter)", 16 * full),
         ("full fine-tuning, bfloat16 weights (2 + 2 + 4), the default", 8 * full),
-        ("--lora-rank 64: frozen bfloat16 weights + trained adapters (2 + 2 + 4)", 2 * full + 6 * lora_trained),
+        (
+            "--lora-rank 64: frozen bfloat16 weights + trained adapters (2 + 2 + 4)",
+            2 * full + 6 * lora_trained,
+        ),
     )
     for label, size in rows:
         print(f"| {label} | {size / 1e9:.0f} |")

@@ -193,9 +193,12 @@ def test_paper_config_trains_reloads_and_is_scored(folder, small_dataset, tmp_pa
     assert main([*argv, "--steps", "1"]) == 0
     first = torch.load(ckpt, weights_only=False)
     assert first["state"]["step"] == 1 and first["pretrained"]["folder"] == str(folder)
-    assert main([*argv, "--steps", "2"]) == 0
+    val = tmp_path / "val"
+    assert main(["generate", "--episodes", "1", "--seed", "900", "--out", str(val)]) == 0
+    assert main([*argv, "--steps", "2", "--val", str(val), "--val-cases", "1"]) == 0
     state = torch.load(ckpt, weights_only=False)["state"]
     assert state["step"] == 2 and [e["step"] for e in state["log"]] == [1, 2]
+    assert state["log"][-1]["val_policy_joint_mae_rad"] >= 0 and (tmp_path / "paper.samples").is_dir()
 
     pipe = load_generator(ckpt)
     assert isinstance(pipe, CogVideoXDraw2ActPipeline)
