@@ -214,3 +214,10 @@ def test_paper_config_trains_reloads_and_is_scored(folder, small_dataset, tmp_pa
     )
     results = json.loads((out / "results.json").read_text())
     assert len(results["cases"]) == 1 and results["cases"][0]["traj_l1_px"] is not None
+    assert results["method_label"].startswith("ours: Draw2Act paper (CogVideoX)")
+    if not torch.cuda.is_available():
+        from d2a_bench.errors import InvalidArgumentError
+        from d2a_bench.methods.ours import Ours
+
+        with pytest.raises(InvalidArgumentError, match="no GPU"):
+            Ours(checkpoint=str(ckpt), device="cuda")

@@ -88,6 +88,12 @@ class Draw2ActPipeline:
         """Where the networks are; conditions and outputs stay on the CPU."""
         return next(self.model.parameters()).device
 
+    def to(self, device: torch.device | str) -> Draw2ActPipeline:
+        """Moves the networks (conditions and outputs stay on the CPU)."""
+        self.model.to(device)
+        self.autoencoder.to(device)
+        return self
+
     @staticmethod
     def text_encoder(config: GeneratorConfig) -> TextEncoder:
         return get_text_encoder(config.text_encoder, config.text_dim)

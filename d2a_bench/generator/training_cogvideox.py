@@ -33,7 +33,7 @@ from tqdm import tqdm
 
 from d2a_bench import distributed
 from d2a_bench.camera import relative_depth
-from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
+from d2a_bench.checkpoint_io import save_checkpoint
 from d2a_bench.conditioning.case import case_from_episode
 from d2a_bench.config import DepthConfig
 from d2a_bench.dataset.reader import episode_folders, read_episode
@@ -47,6 +47,7 @@ from d2a_bench.generator.pipeline_cogvideox import (
     build_model,
     load_pretrained,
 )
+from d2a_bench.generator.training import read_resumable
 from d2a_bench.policy.training import cosine_lr
 
 
@@ -122,7 +123,7 @@ def _train(
     torch.manual_seed(train.seed)
     mine = workers.share(train.batch)
     progress = progress and workers.is_main
-    resumed = _resumable(out, cfg)
+    resumed = read_resumable(out, cfg)
     data = EpisodeStream(Path(data_dir), cfg)
     val = load_videos(Path(val_dir), cfg, limit=train.val_cases) if val_dir else None
     if val is not None and set(val.seeds) & set(data.seeds):
@@ -245,22 +246,3 @@ def load_trained(model: torch.nn.Module, trained: dict[str, torch.Tensor]) -> No
     with torch.no_grad():
         for name, value in trained.items():
             own[name].copy_(value.to(own[name].dtype))
-
-
-def _resumable(out: Path, cfg: GeneratorConfig) -> dict[str, Any] | None:
-    if not out.is_file():
-        return None
-    ckpt = load_checkpoint(out)
-    if ckpt.get("schema") != GENERATOR_SCHEMA or GeneratorConfig.from_dict(ckpt["generator_config"]) != cfg:
-        raise InvalidArgumentError(f"{out} was trained with another config or variant; choose a new --out")
-    if "optimizer" not in ckpt:
-        raise InvalidArgumentError(
-            f"{out} is a release checkpoint (no optimizer state) and cannot be resumed"
-        )
-    return ckpt
-
-
-def trained_parameters(model: torch.nn.Module) -> tuple[int, int]:
-    """(trained, total) parameter counts."""
-    total = sum(p.numel() for p in model.parameters())
-    return sum(p.numel() for p in model.parameters() if p.requires_grad), total

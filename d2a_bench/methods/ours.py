@@ -12,7 +12,8 @@ from d2a_bench.methods.base import MethodError, Video, VideoGenerator
 class Ours(VideoGenerator):
     """Options: ``variant`` (``full`` by default, or an ablation of ``generator.VARIANTS``),
     ``checkpoint`` (default: the shipped checkpoint of that variant), ``steps`` (sampler steps),
-    ``seed`` (sampler noise; the case's index is added) and ``threads`` (torch threads per worker)."""
+    ``seed`` (sampler noise; the case's index is added), ``threads`` (torch threads per worker)
+    and ``device`` (``cpu``, the default, or ``cuda``: the paper config's generator wants a GPU)."""
 
     name = "ours"
 
@@ -23,6 +24,7 @@ class Ours(VideoGenerator):
         steps: str | int | None = None,
         seed: str | int = 0,
         threads: str | int = 1,
+        device: str = "cpu",
     ) -> None:
         from dataclasses import replace
 
@@ -40,10 +42,17 @@ class Ours(VideoGenerator):
             if int(steps) < 1:
                 raise InvalidArgumentError("the ours method's steps must be at least 1")
             self.pipeline.config = replace(self.pipeline.config, sample_steps=int(steps))
+        if device != "cpu":
+            import torch
+
+            if device.startswith("cuda") and not torch.cuda.is_available():
+                raise InvalidArgumentError(f"the ours method's device={device}, but torch sees no GPU")
+            self.pipeline.to(device)
         self.variant = variant
         self.seed = int(seed)
         self.outputs_depth = spec.depth  # type: ignore[misc]
-        self.label = f"ours: Draw2Act tiny, {spec.label}"  # type: ignore[misc]
+        size = "paper (CogVideoX)" if self.pipeline.config.cogvideox is not None else "tiny"
+        self.label = f"ours: Draw2Act {size}, {spec.label}"  # type: ignore[misc]
 
     def config(self) -> dict[str, Any]:
         from d2a_bench.generator.checkpoint import file_digest
