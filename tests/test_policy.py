@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import torch
 
+from d2a_bench.config import DepthConfig
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.policy.configuration_policy import AutoencoderConfig, PolicyConfig, TrainConfig
 from d2a_bench.policy.data import augment_clip, load_episodes, sample_clips
@@ -175,3 +176,38 @@ def test_torchrun_training_ends_where_one_process_ends(small_dataset, tmp_path):
     assert len(matrices) > 20
     for name in matrices:
         assert torch.allclose(a["model"][name], b["model"][name], atol=1e-6), name
+
+
+def test_a_policy_trains_on_the_paper_env_and_scores_its_videos(tmp_path):
+    """D2A-PickPlace-Paper-v0 (69 frames at 320x320): train-policy resizes its episodes to the
+    policy's 128x128 and widens the temporal positions to 69 frames; evaluate reads and replays
+    its 69-frame videos through that policy."""
+    from d2a_bench.cli import main
+
+    data = tmp_path / "paper"
+    assert (
+        main(
+            [
+                "generate",
+                "--env",
+                "D2A-PickPlace-Paper-v0",
+                "--episodes",
+                "1",
+                "--seed",
+                "3",
+                "--out",
+                str(data),
+            ]
+        )
+        == 0
+    )
+    arrays = load_episodes(data, DepthConfig(0.85, 2.0), size=128)
+    assert arrays.rgb.shape[1:] == (69, 128, 128, 3) and arrays.depth.shape[1:] == (69, 128, 128)
+    policy = tmp_path / "policy.pt"
+    argv = ["--data", str(data), "--steps", "1", "--ae-steps", "1", "--out", str(policy)]
+    assert main(["train-policy", *argv]) == 0
+    assert load_policy(policy).config.max_frames == 69
+    out = tmp_path / "eval"
+    argv = ["--env", "D2A-PickPlace-Paper-v0", "--episodes", "1", "--seed", "3", "--policy", str(policy)]
+    assert main(["evaluate", "--method", "first-frame", *argv, "--out", str(out)]) == 0
+    assert (out / "results.json").is_file()

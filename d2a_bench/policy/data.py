@@ -34,12 +34,34 @@ class EpisodeArrays:
     seeds: tuple[int, ...]
 
 
-def load_episodes(root: Path, depth: DepthConfig, limit: int | None = None) -> EpisodeArrays:
-    """Decodes a dataset's successful episodes into arrays."""
+def resized(
+    rgb: NDArray[np.uint8], rel: NDArray[np.floating], size: int
+) -> tuple[NDArray[np.uint8], NDArray]:
+    """(N, H, W, 3) frames and (N, H, W) relative depth at ``size`` x ``size``, filtered as the
+    policy's inference resizes a video (bilinear, antialiased for RGB)."""
+    import torch
+    import torch.nn.functional as F
+
+    x = torch.from_numpy(np.array(rgb, dtype=np.float32)).permute(0, 3, 1, 2)
+    x = F.interpolate(x, size=(size, size), mode="bilinear", antialias=True, align_corners=False)
+    d = torch.from_numpy(np.array(rel, dtype=np.float32))[:, None]
+    d = F.interpolate(d, size=(size, size), mode="bilinear", align_corners=False)
+    out = x.permute(0, 2, 3, 1).round().clamp(0, 255).numpy().astype(np.uint8)
+    return out, d[:, 0].numpy()
+
+
+def load_episodes(
+    root: Path, depth: DepthConfig, limit: int | None = None, size: int | None = None
+) -> EpisodeArrays:
+    """Decodes a dataset's successful episodes into arrays, resized to ``size`` when given (a
+    320x320 dataset trains the 128x128 policy as its videos will be read)."""
     rgb, dep, joints, grip, seeds = [], [], [], [], []
     for ep in iter_episodes(root):
-        rgb.append(ep.rgb)
-        dep.append(relative_depth(ep.depth_m, depth).astype(np.float16))
+        frames, rel = ep.rgb, relative_depth(ep.depth_m, depth)
+        if size is not None and frames.shape[1:3] != (size, size):
+            frames, rel = resized(frames, rel, size)
+        rgb.append(frames)
+        dep.append(rel.astype(np.float16))
         joints.append(ep.joints.astype(np.float32))
         grip.append(ep.gripper.astype(np.float32))
         seeds.append(ep.seed)

@@ -142,8 +142,11 @@ def _train(
     torch.manual_seed(train.seed)
     rng = np.random.default_rng(train.seed)
     depth = DepthConfig(cfg.depth_near_m, cfg.depth_far_m)
-    data = load_episodes(Path(data_dir), depth)
-    val = load_episodes(Path(val_dir), depth) if val_dir else None
+    size = cfg.autoencoder.image_size
+    data = load_episodes(Path(data_dir), depth, size=size)
+    val = load_episodes(Path(val_dir), depth, size=size) if val_dir else None
+    if data.rgb.shape[1] > cfg.max_frames:  # the temporal positions cover the dataset's videos
+        cfg = PolicyConfig.from_dict({**cfg.to_dict(), "max_frames": int(data.rgb.shape[1])})
     if set(val.seeds if val else ()) & set(data.seeds):
         raise InvalidArgumentError("the validation dataset shares seeds with the training dataset")
 
