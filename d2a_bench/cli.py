@@ -66,6 +66,21 @@ def _export_cases(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export_dataset(args: argparse.Namespace) -> int:
+    from d2a_bench.dataset.minari_export import check_minari_dataset, export_minari
+
+    done = export_minari(
+        Path(args.dir), args.name, Path(args.out) if args.out else None, overwrite=args.overwrite
+    )
+    bad = check_minari_dataset(args.name)
+    print(
+        f"{done.name}: {done.episodes} episodes in {done.path} ({done.size_bytes / 1e6:.1f} MB, "
+        f"{done.seconds / done.episodes:.2f} s an episode); replayed in the recovered env: "
+        + ("every episode's success reproduced" if not bad else f"{len(bad)} differ: {', '.join(bad)}")
+    )
+    return 0 if not bad else 1
+
+
 def _train_policy(args: argparse.Namespace) -> int:
     from d2a_bench.policy.configuration_policy import TrainConfig
     from d2a_bench.policy.training import train_policy
@@ -372,6 +387,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     p.set_defaults(run=_export_cases)
+
+    p = sub.add_parser("export-dataset", help="write a dataset in another format (Minari)")
+    p.add_argument("dir", help="a dataset of d2a-bench generate")
+    p.add_argument("--format", choices=("minari",), required=True)
+    p.add_argument("--name", required=True, help="the Minari dataset id, e.g. d2a/pickplace/expert-v0")
+    p.add_argument(
+        "--out", help="Minari's datasets folder (default $MINARI_DATASETS_PATH or ~/.minari/datasets)"
+    )
+    p.add_argument("--overwrite", action="store_true", help="replace a Minari dataset of that name")
+    p.set_defaults(run=_export_dataset)
 
     p = sub.add_parser("train-policy", help="train the video-to-joints policy (resumes an unfinished --out)")
     p.add_argument("--data", required=True, help="training dataset (d2a-bench generate)")
