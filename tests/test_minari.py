@@ -56,6 +56,6 @@ def test_recovered_env_replays_every_episode(exported):
     """recover_environment() is a working D2A-PickPlace-v0; the stored actions reproduce each
     episode's success there; a second export under the same name needs --overwrite."""
     env = exported.recover_environment()
-    assert env.spec.id == "D2A-PickPlace-v0"
+    assert env.spec.id == "D2A-PickPlace-v0" and env.spec.kwargs == {"config": "D2A-PickPlace-v0"}
     env.close()
     assert check_minari_dataset(NAME) == []

@@ -19,6 +19,7 @@ with the dataset) and afterwards in the recovered env from the stored actions
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import time
 from dataclasses import dataclass
@@ -128,6 +129,8 @@ def export_minari(
     del d2a_bench  # registers the env ids
     env_id = manifest["env_id"]
     env = gymnasium.make(env_id)
+    assert env.spec is not None
+    spec = dataclasses.replace(env.spec, kwargs={"config": env_id})
     version = versions()["d2a-bench"]
     start = time.monotonic()
     buffers, seeds = [], []
@@ -146,7 +149,8 @@ def export_minari(
         dataset = minari.create_dataset_from_buffers(
             dataset_id=name,
             buffer=buffers,
-            env=env.spec,
+            env=spec,  # names the env by id, not by its YAML's path on this machine
+            eval_env=spec,
             algorithm_name="d2a-bench scripted expert (mink IK)",
             author="d2a-bench",
             code_permalink="https://github.com/d2a-bench/d2a-bench",

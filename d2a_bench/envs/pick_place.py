@@ -75,7 +75,11 @@ class PickPlaceEnv(MujocoEnv):
     }
 
     def __init__(self, config: EnvConfig | str | Path, render_mode: str | None = None) -> None:
-        if not isinstance(config, EnvConfig):
+        if isinstance(config, str) and not config.endswith((".yaml", ".yml")):
+            from d2a_bench.registration import get_env_config
+
+            config = get_env_config(config)  # a registered id: portable, unlike the YAML's path
+        elif not isinstance(config, EnvConfig):
             config = load_env_config(config)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise InvalidArgumentError(
