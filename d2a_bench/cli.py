@@ -244,6 +244,7 @@ def _evaluate(args: argparse.Namespace) -> int:
         executor=_executor_factory(args),
         shard_size=args.shard_size,
         generation_gpus=args.generation_gpus,
+        videos=not args.no_videos,
     )
     print((Path(args.out) / "results.md").read_text())
     errors = f"; {doc['n_errors']} case(s) errored (see results.json)" if doc["n_errors"] else ""
@@ -481,6 +482,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--variant", help="for --method ours: the ablation (default full; see train-generator)")
     p.add_argument(
         "--method-option", action="append", metavar="KEY=VALUE", help="passed to the method (repeatable)"
+    )
+    p.add_argument(
+        "--no-videos",
+        action="store_true",
+        help="skip the per-case reference image and MP4/GIF videos of index.html (the first 4 "
+        "cases keep their side-by-side GIF)",
     )
     p.add_argument(
         "--force",

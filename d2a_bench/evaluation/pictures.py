@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -37,6 +38,29 @@ def side_by_side(path: Path, case: Case, video: Video, replay_rgb: NDArray[np.ui
     )
     tmp.replace(path)
     return path
+
+
+def _gif(path: Path, frames: list[NDArray[np.uint8]] | NDArray[np.uint8], fps: float) -> None:
+    images = [Image.fromarray(np.asarray(f)) for f in frames]
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")  # what a killed writer leaves is swept
+    images[0].save(
+        tmp, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0
+    )
+    tmp.replace(path)
+
+
+def case_media(folder: Path, case: Case, video: Video, replay_rgb: NDArray[np.uint8]) -> None:
+    """A case's files for the run's page: ``reference.png`` (the 3-D trajectory image), the
+    generated and the replay videos as H.264 MP4 with a GIF of each as the fallback."""
+    from d2a_bench.video import write_mp4
+
+    folder.mkdir(parents=True, exist_ok=True)
+    Image.fromarray(case.references["trajectory_3d"]).save(folder / "reference.png")
+    for name, frames in (("generated", video.rgb), ("replay", replay_rgb)):
+        tmp = folder / f".{name}.mp4.tmp-{os.getpid()}.mp4"  # the suffix tells the encoder its format
+        write_mp4(tmp, np.asarray(frames), case.fps)
+        tmp.replace(folder / f"{name}.mp4")
+        _gif(folder / f"{name}.gif", frames, case.fps)
 
 
 def replay_frames(

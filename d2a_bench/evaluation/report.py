@@ -301,4 +301,7 @@ def merge_report(folders: list[Path], out: Path | None = None) -> str:
         (out / "report.md").write_text(text)
         plot(runs, out / "report.png")
         write_json(out / "report.json", {"runs": [str(f) for f in folders], "paired": pairs})
+        from d2a_bench.evaluation.html import write_page
+
+        write_page(list(zip(folders, runs, strict=True)), out, pairs, plot_file="report.png")
     return text

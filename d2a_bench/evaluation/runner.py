@@ -44,6 +44,8 @@ from d2a_bench.versions import versions
 
 IDENTITY_FILE = "evaluation.json"
 SIDE_BY_SIDE_CASES = 4
+CASE_MEDIA = "cases"
+"""Per case: reference image, generated and replay videos (MP4 + GIF) for ``index.html``."""
 """How many of the first cases get a side-by-side picture."""
 TORCH_THREADS = 1
 """Torch threads of every evaluation worker, on every executor (results depend on it in the last bits)."""
@@ -149,14 +151,18 @@ def _score_one(index: int, root: Path, generation: Generation | None) -> dict[st
     )
     record = scored.record
     record["timing_s"]["case"] = setup_s
-    if index < SIDE_BY_SIDE_CASES and scored.video is not None and scored.outcome is not None:
+    pictures = index < SIDE_BY_SIDE_CASES or args.get("videos", True)
+    if pictures and scored.video is not None and scored.outcome is not None:
         assert scored.joints is not None  # set with the outcome
-        from d2a_bench.evaluation.pictures import replay_frames, side_by_side
+        from d2a_bench.evaluation.pictures import case_media, replay_frames, side_by_side
 
         frames = replay_frames(
             state["env"], seed, scored.joints, scored.outcome.gripper_commands, replay_config.smoothing_frames
         )
-        side_by_side(root / "side_by_side" / f"{case.case_id}.gif", case, scored.video, frames)
+        if index < SIDE_BY_SIDE_CASES:
+            side_by_side(root / "side_by_side" / f"{case.case_id}.gif", case, scored.video, frames)
+        if args.get("videos", True):
+            case_media(root / CASE_MEDIA / case.case_id, case, scored.video, frames)
     return record
 
 
@@ -206,6 +212,7 @@ def evaluate(
     executor: ExecutorLike = None,
     shard_size: int | None = None,
     generation_gpus: float = 0.0,
+    videos: bool = True,
 ) -> dict[str, Any]:
     """Evaluates ``method`` on cases ``0 .. episodes-1`` (seeds ``seed + i``) and writes ``out``.
 
@@ -229,6 +236,9 @@ def evaluate(
             cacheable method's generation runs as tasks of their own, apart from scoring, and
             the scoring task sets the case up again (~0.5 s a case here); without, one task
             does both.
+        videos: Write every case's reference image and videos for ``index.html`` (the replay is
+            run again with rendering, about 0.5 s a case here); without, the first 4 cases
+            still get their side-by-side GIF.
 
     Returns:
         The content of ``out/results.json``.
@@ -284,6 +294,7 @@ def evaluate(
         "outputs_depth": config["outputs_depth"],
         "replay": replay_config.to_dict(),
         "force": force,
+        "videos": videos,
     }
     wins = sum(bool(done[i]["success"]) for i in range(episodes) if i in done)
     counted = episodes - len(todo)
@@ -309,7 +320,13 @@ def evaluate(
         ):
             done.update((r["index"], r) for r in records)
         ran = runner.describe()
-    for folder in (out, out / SHARDS_DIR, out / VIDEO_CACHE, out / "side_by_side"):
+    for folder in (
+        out,
+        out / SHARDS_DIR,
+        out / VIDEO_CACHE,
+        out / "side_by_side",
+        *(out / CASE_MEDIA).glob("*"),
+    ):
         remove_stale_temporaries(folder)  # what killed writers left; every writer has finished
     clock.tick()
     cases = [done[i] for i in range(episodes)]
@@ -325,4 +342,8 @@ def evaluate(
         shard_size=size,
     )
     write_outputs(out, results_doc)
+    from d2a_bench.evaluation.html import write_page
+    from d2a_bench.evaluation.report import PLOT_FILE
+
+    write_page([(out, results_doc)], out, plot_file=PLOT_FILE)
     return results_doc
