@@ -49,6 +49,13 @@ for (const [i, th] of Array.from(table.tHead.rows[0].cells).entries()) {
     for (const r of sorted) table.tBodies[0].appendChild(r);
   });
 }
+for (const v of document.querySelectorAll('video')) {
+  v.addEventListener('playing', () => { v.dataset.playing = '1'; });
+  // A browser without H.264 fails the source, not the element: show the GIF instead.
+  v.querySelector('source').addEventListener('error', () => {
+    const gif = v.querySelector('img'); if (gif) v.replaceWith(gif);
+  });
+}
 document.getElementById('reason').addEventListener('change', applyFilters);
 document.getElementById('method').addEventListener('change', applyFilters);
 applyFilters();
