@@ -24,7 +24,7 @@ demo: $(STAMP)
 	$(BIN)/d2a-bench export-cases --episodes 4 --seed 1000000 --out demo_out/cases --format all
 	$(BIN)/d2a-bench evaluate --method ours --episodes 4 --seed 1000000 --out demo_out/ours --workers 2
 	@echo "Preview: demo_out/preview/{contact_sheet.png,episodes.gif,references.png}; cases: demo_out/cases/FORMAT.md"
-	@echo "Scored the shipped Draw2Act generator on 4 cases: demo_out/ours/{results.md,results.png,side_by_side/}"
+	@echo "Scored the shipped Draw2Act generator on 4 cases: demo_out/ours/{index.html,results.md,results.png,cases/}"
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
