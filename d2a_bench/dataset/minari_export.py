@@ -111,7 +111,7 @@ def export_minari(
     minari = _minari()
     import gymnasium
 
-    import d2a_bench
+    import d2a_bench  # noqa: F401  (registers the env ids)
     from d2a_bench.versions import versions
 
     manifest = read_manifest(Path(root))
@@ -126,7 +126,6 @@ def export_minari(
                 f"a Minari dataset {name!r} exists already; pass --overwrite or another --name"
             )
         minari.delete_dataset(name)
-    del d2a_bench  # registers the env ids
     env_id = manifest["env_id"]
     env = gymnasium.make(env_id)
     assert env.spec is not None

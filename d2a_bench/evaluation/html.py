@@ -131,12 +131,19 @@ def paired_table(pairs: list[dict[str, Any]]) -> str:
     )
 
 
+def case_reason(case: dict[str, Any]) -> str:
+    """What the page filters on: ``success``, the failure reason, or ``error``."""
+    if case["success"]:
+        return "success"
+    return case.get("reason") or ("error" if case.get("error") else "failed")
+
+
 def case_rows(run: Path, results: dict[str, Any], page_dir: Path) -> list[str]:
     rows = []
     method = results["method_label"]
     for c in results["cases"]:
         case_id = c["case_id"]
-        reason = "success" if c["success"] else (c.get("reason") or ("error" if c.get("error") else "failed"))
+        reason = case_reason(c)
         ref = run / "cases" / case_id / "reference.png"
         ref_cell = (
             f'<td><img class="media" src="{_e(_rel(ref, page_dir))}" alt="reference"></td>'
@@ -177,7 +184,7 @@ def write_page(
     where = f"suite {first['suite']}" if first.get("suite") else f"seeds from {first['config']['base_seed']}"
     title = title or f"d2a-bench: {first['env_id']}, {where}"
     rows = [row for folder, doc in runs for row in case_rows(Path(folder), doc, out)]
-    reasons = sorted({r.split('data-reason="', 1)[1].split('"', 1)[0] for r in rows})
+    reasons = sorted({case_reason(c) for doc in docs for c in doc["cases"]})
     methods = [d["method_label"] for d in docs]
     options = lambda values: "".join(f'<option value="{_e(v)}">{_e(v)}</option>' for v in values)  # noqa: E731
     plot = (

@@ -22,7 +22,6 @@ is loaded (``generator.checkpoint.load_generator``).
 
 from __future__ import annotations
 
-import json
 import random
 import time
 from pathlib import Path
@@ -36,7 +35,7 @@ from d2a_bench.camera import relative_depth
 from d2a_bench.checkpoint_io import save_checkpoint
 from d2a_bench.conditioning.case import case_from_episode
 from d2a_bench.config import DepthConfig
-from d2a_bench.dataset.reader import episode_folders, read_episode
+from d2a_bench.dataset.reader import read_episode, read_manifest
 from d2a_bench.errors import DatasetError, InvalidArgumentError
 from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA
 from d2a_bench.generator.conditioning import case_conditions
@@ -70,13 +69,13 @@ class EpisodeStream:
     """A dataset's successful episodes, read from disk a batch at a time (seeded order)."""
 
     def __init__(self, root: Path, config: GeneratorConfig) -> None:
-        self.folders = [
-            f for f in episode_folders(root) if json.loads((f / "episode.json").read_text())["success"]
-        ]
-        if not self.folders:
+        # The manifest lists every episode's success and seed: no episode file is opened here.
+        episodes = [e for e in read_manifest(root)["episodes"] if e["success"]]
+        if not episodes:
             raise DatasetError(f"{root} holds no successful episodes to train on")
+        self.folders = [root / e["path"] for e in episodes]
+        self.seeds = [int(e["seed"]) for e in episodes]
         self.config = config
-        self.seeds = [int(json.loads((f / "episode.json").read_text())["seed"]) for f in self.folders]
 
     def read(self, index: int) -> Any:
         ep = read_episode(self.folders[index])
