@@ -45,6 +45,8 @@ def test_run_writes_the_documented_results(first_frame_run):
         assert case["success"] is False and case["reason"] == "never grasped"
         assert case["traj_l1_px"] > 5  # the object never moves, the input trajectory does
         assert case["policy"] == "rgbd"
+        assert case["timing_s"]["media"] > 0  # the run page's pictures, timed
+    assert "media" in on_disk["timing"]["mean_per_case_s"]
     assert on_disk["seeds"] == [SEED, SEED + 1]
     table = (out / "results.md").read_text()
     assert "first-frame (lower bound" in table and "| Success [%]" in table

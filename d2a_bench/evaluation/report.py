@@ -78,7 +78,7 @@ def summarise(
     # Why the failed cases failed; successes are counted by success_rate, not here.
     reasons = Counter(c["reason"] or "unknown" for c in cases if not c["success"])
     timing: dict[str, float] = {}
-    for stage in ("case", "generate", "policy", "replay", "metrics"):
+    for stage in ("case", "generate", "policy", "replay", "metrics", "media"):
         values = [c["timing_s"][stage] for c in cases if stage in c.get("timing_s", {})]
         if values:
             timing[stage] = float(np.mean(values))

@@ -156,6 +156,8 @@ def _score_one(index: int, root: Path, generation: Generation | None) -> dict[st
         assert scored.joints is not None  # set with the outcome
         from d2a_bench.evaluation.pictures import case_media, replay_frames, side_by_side
 
+        start = time.perf_counter()
+
         frames = replay_frames(
             state["env"], seed, scored.joints, scored.outcome.gripper_commands, replay_config.smoothing_frames
         )
@@ -163,6 +165,8 @@ def _score_one(index: int, root: Path, generation: Generation | None) -> dict[st
             side_by_side(root / "side_by_side" / f"{case.case_id}.gif", case, scored.video, frames)
         if args.get("videos", True):
             case_media(root / CASE_MEDIA / case.case_id, case, scored.video, frames)
+        # Rendering the replay and encoding the pictures: the cost of the run page (--no-videos skips most).
+        record["timing_s"]["media"] = time.perf_counter() - start
     return record
 
 
