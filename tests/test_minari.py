@@ -52,10 +52,40 @@ def test_minari_episodes_are_our_episodes(exported, small_dataset):
         assert bool(episode.infos["success"][-1]) == ep.success
 
 
-def test_recovered_env_replays_every_episode(exported):
+def test_recovered_env_replays_every_episode(exported, small_dataset):
     """recover_environment() is a working D2A-PickPlace-v0; the stored actions reproduce each
     episode's success there; a second export under the same name needs --overwrite."""
     env = exported.recover_environment()
     assert env.spec.id == "D2A-PickPlace-v0" and env.spec.kwargs == {"config": "D2A-PickPlace-v0"}
     env.close()
     assert check_minari_dataset(NAME) == []
+    argv = ["export-dataset", str(small_dataset), "--format", "minari", "--name", NAME]
+    assert main(argv) != 0  # exists already
+    assert main([*argv, "--overwrite"]) == 0
+    assert minari.load_dataset(NAME).total_episodes == exported.total_episodes
+
+
+def test_replay_check_names_an_episode_its_actions_do_not_reproduce(exported, small_dataset):
+    """A dataset whose stored actions hold the arm still while its infos say success: the check
+    names that episode (the check can fail)."""
+    import dataclasses
+
+    import gymnasium
+
+    from d2a_bench.dataset.minari_export import replay_buffer
+
+    ep = read_episode(episode_folders(small_dataset)[0])
+    env = gymnasium.make("D2A-PickPlace-v0")
+    try:
+        buffer = replay_buffer(env, ep, 0)
+    finally:
+        env.close()
+    still = np.repeat(buffer.actions[:1], len(buffer.actions), axis=0)  # the first command, held
+    minari.create_dataset_from_buffers(
+        dataset_id="d2a/pickplace/tampered-v0",
+        buffer=[dataclasses.replace(buffer, actions=still)],
+        env=exported.env_spec,
+        eval_env=exported.env_spec,
+        data_format="hdf5",
+    )
+    assert check_minari_dataset("d2a/pickplace/tampered-v0") == [f"episode 0 (seed {ep.seed})"]
