@@ -98,3 +98,14 @@ def test_training_commands_run_a_step_into_a_new_folder(small_dataset, tmp_path,
     again = [*argv[:3], "2", *argv[4:], "--out", str(generator), *ae_from]
     assert main(["train-generator", *again]) == 0
     assert "full generator, 2 steps" in capsys.readouterr().out
+
+
+def test_minari_export_without_the_extra_names_it(monkeypatch, tmp_path, capsys):
+    """export-dataset --format minari without Minari installed: exit 2 and one line naming the extra."""
+    import sys
+
+    monkeypatch.setitem(sys.modules, "minari", None)  # import minari now raises ImportError
+    argv = ["export-dataset", str(tmp_path), "--format", "minari", "--name", "d2a/pickplace/x-v0"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pip install 'd2a-bench[minari]'" in err[0]
