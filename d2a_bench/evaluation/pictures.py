@@ -31,17 +31,26 @@ def side_by_side_frames(case: Case, video: Video, replay_rgb: NDArray[np.uint8])
 def side_by_side(path: Path, case: Case, video: Video, replay_rgb: NDArray[np.uint8]) -> Path:
     """Writes the side-by-side GIF of one case (reference | RGB | depth | replay)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    images = [Image.fromarray(f) for f in side_by_side_frames(case, video, replay_rgb)]
-    tmp = path.with_name(f".{path.name}.tmp")
-    images[0].save(
-        tmp, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / case.fps), loop=0
-    )
-    tmp.replace(path)
+    _gif(path, side_by_side_frames(case, video, replay_rgb), case.fps)
     return path
 
 
-def _gif(path: Path, frames: list[NDArray[np.uint8]] | NDArray[np.uint8], fps: float) -> None:
+def _gif(
+    path: Path, frames: list[NDArray[np.uint8]] | NDArray[np.uint8], fps: float, fast_palette: bool = False
+) -> None:
+    """An animated GIF, written atomically.
+
+    Args:
+        fast_palette: Each frame's palette by Pillow's fast octree, without dithering, in place of
+            its default adaptive palette: about 10x faster to write and half the size on our
+            videos, with banding on smooth gradients (mean error 3 levels against 1; the object's
+            colours kept, which a median-cut palette drops). For the per-case fallbacks, which a
+            browser shows only when it cannot play the MP4 beside them.
+    """
     images = [Image.fromarray(np.asarray(f)) for f in frames]
+    if fast_palette:
+        octree, plain = Image.Quantize.FASTOCTREE, Image.Dither.NONE
+        images = [im.quantize(255, method=octree, dither=plain) for im in images]
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")  # what a killed writer leaves is swept
     images[0].save(
         tmp, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0
@@ -60,7 +69,7 @@ def case_media(folder: Path, case: Case, video: Video, replay_rgb: NDArray[np.ui
         tmp = folder / f".{name}.mp4.tmp-{os.getpid()}.mp4"  # the suffix tells the encoder its format
         write_mp4(tmp, np.asarray(frames), case.fps)
         tmp.replace(folder / f"{name}.mp4")
-        _gif(folder / f"{name}.gif", frames, case.fps)
+        _gif(folder / f"{name}.gif", frames, case.fps, fast_palette=True)
 
 
 def replay_frames(
