@@ -9,7 +9,6 @@ into the table, which the trajectory metric then cannot find.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +22,7 @@ from d2a_bench.generator.configuration_generator import GeneratorTrainConfig
 from d2a_bench.generator.data import VideoSet, dilate
 from d2a_bench.policy.configuration_policy import AutoencoderConfig
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
-from d2a_bench.policy.training import cosine_lr
+from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
 
 AUTOENCODER_SCHEMA = "d2a-bench/autoencoder/1"
 
@@ -111,25 +110,20 @@ def train_autoencoder(
             },
         )
 
-    started = time.monotonic() - state["wall_s"]
+    clocks = Clocks(state)
     bar = tqdm(total=train.ae_steps, initial=state["step"], desc="autoencoder", disable=not progress)
     running = None
     while state["step"] < train.ae_steps:
         x, mask = frame_batch(data, train.ae_batch // 2, rng)
-        for group in opt.param_groups:
-            group["lr"] = cosine_lr(state["step"], train.ae_steps, train.ae_lr, 50)
         err = (ae(x) - x).abs()
         loss = (err * (1 + train.object_weight * mask)).mean() / (1 + train.object_weight * mask.mean())
-        opt.zero_grad()
-        loss.backward()
-        opt.step()
+        optimizer_step(opt, loss, cosine_lr(state["step"], train.ae_steps, train.ae_lr, 50))
         state["step"] += 1
-        l1 = err.mean().item()
-        running = l1 if running is None else 0.95 * running + 0.05 * l1
+        running = smoothed(running, err.mean().item(), keep=0.95)
         bar.update()
         bar.set_postfix(l1=f"{running:.4f}")
         if state["step"] % train.checkpoint_every == 0 or state["step"] == train.ae_steps:
-            state["wall_s"] = time.monotonic() - started
+            clocks.stamp(state)
             obj = float((err.detach() * mask).sum() / (3 * mask.sum()).clamp(min=1))
             state["log"].append({"step": state["step"], "l1": running, "object_l1": obj})
             state["complete"] = state["step"] >= train.ae_steps

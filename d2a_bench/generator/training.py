@@ -20,7 +20,6 @@ takes its equal slice of each global batch and DDP averages the gradients.
 from __future__ import annotations
 
 import json
-import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -46,7 +45,7 @@ from d2a_bench.generator.pipeline import (
 )
 from d2a_bench.generator.validation import validate
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
-from d2a_bench.policy.training import cosine_lr
+from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
 
 
 @dataclass(frozen=True, eq=False)
@@ -264,8 +263,7 @@ def _train(
     if state["complete"] and state["step"] < train.steps:
         state["complete"] = False  # asked for more steps: extend the finished run
     gen = torch.Generator().manual_seed(train.seed + 104729 * state["step"])
-    started = time.monotonic() - state["wall_s"]
-    cpu_started = time.process_time() - state.get("cpu_s", 0.0)
+    clocks = Clocks(state)
     bar = tqdm(
         total=train.steps, initial=state["step"], desc=f"generator {cfg.variant}", disable=not progress
     )
@@ -279,8 +277,6 @@ def _train(
         noise, t = noise[mine].to(workers.device), t[mine].to(workers.device)
         c = {k: None if v is None else v[mine].to(workers.device) for k, v in drawn.cond.items()}
         xt = schedule.add_noise(x0, noise, t)
-        for group in opt.param_groups:
-            group["lr"] = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
         with autocast(cfg, workers.device):
             pred = net(xt, t, c["reference"], c["text"], c["text_valid"], c["objects"], c["base"], frames)
         assert c["base"] is not None
@@ -289,13 +285,10 @@ def _train(
         element = 1.0 + (train.change_weight - 1.0) * moving.float()
         per_sample = (element * (pred.float() - x0).pow(2)).flatten(1).mean(1)
         loss = (weight[t] * per_sample).mean()
-        opt.zero_grad()
-        loss.backward()  # under DDP the gradients arrive averaged over the processes
-        torch.nn.utils.clip_grad_norm_(model.parameters(), 1.0)
-        opt.step()
+        lr = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
+        optimizer_step(opt, loss, lr, clip=model.parameters())
         state["step"] += 1
-        value = workers.mean(loss.detach())
-        running = value if running is None else 0.98 * running + 0.02 * value
+        running = smoothed(running, workers.mean(loss.detach()))
         bar.update()
         bar.set_postfix(loss=f"{running:.4f}")
         last = state["step"] >= train.steps
@@ -303,20 +296,16 @@ def _train(
             model.eval()
             figures = validate(pipe, val, out.with_name(out.stem + ".samples"), state["step"])
             model.train()
-            cpu = time.process_time() - cpu_started
-            state["log"].append({"step": state["step"], "loss": running, "cpu_s": cpu, **figures})
+            state["log"].append({"step": state["step"], "loss": running, "cpu_s": clocks.cpu_s(), **figures})
             bar.write(f"step {state['step']}: " + ", ".join(f"{k} {v:.4f}" for k, v in figures.items()))
         elif state["step"] % train.checkpoint_every == 0:
-            cpu = time.process_time() - cpu_started
-            state["log"].append({"step": state["step"], "loss": running, "cpu_s": cpu})
+            state["log"].append({"step": state["step"], "loss": running, "cpu_s": clocks.cpu_s()})
         if state["step"] % train.checkpoint_every == 0 or last:
-            state["wall_s"] = time.monotonic() - started
-            state["cpu_s"] = time.process_time() - cpu_started
+            clocks.stamp(state)
             state["complete"] = last
             checkpoint()
     bar.close()
-    state["wall_s"] = time.monotonic() - started
-    state["cpu_s"] = time.process_time() - cpu_started
+    clocks.stamp(state)
     state["complete"] = True
     checkpoint()
     if workers.is_main:

@@ -47,7 +47,7 @@ from d2a_bench.generator.pipeline_cogvideox import (
     load_pretrained,
 )
 from d2a_bench.generator.training import read_resumable
-from d2a_bench.policy.training import cosine_lr
+from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
 
 
 def paper_train_config(**overrides: Any) -> GeneratorTrainConfig:
@@ -175,8 +175,7 @@ def _train(
         state["complete"] = False
     rng = random.Random(train.seed + 104729 * state["step"])
     gen = torch.Generator().manual_seed(train.seed + 7 * state["step"])
-    started = time.monotonic() - state["wall_s"]
-    cpu_started = time.process_time() - state.get("cpu_s", 0.0)
+    clocks = Clocks(state)
     bar = tqdm(total=train.steps, initial=state["step"], desc=f"paper {cfg.variant}", disable=not progress)
     running = None
     while state["step"] < train.steps:
@@ -196,19 +195,14 @@ def _train(
         a = alphas[t].view(-1, 1, 1, 1, 1, 1)
         xt = a.sqrt() * x0 + (1 - a).sqrt() * noise
         target = a.sqrt() * noise - (1 - a).sqrt() * x0 if parts.prediction_type == "v_prediction" else noise
-        for group in opt.param_groups:
-            group["lr"] = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
         objects = None if cond["objects"] is None else cond["objects"].to(workers.device)
         with torch.autocast(workers.device.type, dtype=torch.bfloat16, enabled=cfg.bf16):
             pred = net(xt, t, cond["reference"], cond["text"], objects)
         loss = (pred.float() - target).pow(2).mean()
-        opt.zero_grad()
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(params, 1.0)
-        opt.step()
+        lr = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
+        optimizer_step(opt, loss, lr, clip=params)
         state["step"] += 1
-        value = workers.mean(loss.detach())
-        running = value if running is None else 0.98 * running + 0.02 * value
+        running = smoothed(running, workers.mean(loss.detach()))
         bar.update()
         bar.set_postfix(loss=f"{running:.4f}")
         last = state["step"] >= train.steps
@@ -218,15 +212,13 @@ def _train(
             entry |= validate(pipe, val, out.with_name(out.stem + ".samples"), state["step"])  # type: ignore[arg-type]
             model.train()
         if "val_pixel_l1" in entry or state["step"] % train.checkpoint_every == 0 or last:
-            state["log"].append({**entry, "cpu_s": time.process_time() - cpu_started})
+            state["log"].append({**entry, "cpu_s": clocks.cpu_s()})
         if state["step"] % train.checkpoint_every == 0 or last:
-            state["wall_s"] = time.monotonic() - started
-            state["cpu_s"] = time.process_time() - cpu_started
+            clocks.stamp(state)
             state["complete"] = last
             checkpoint()
     bar.close()
-    state["wall_s"] = time.monotonic() - started
-    state["cpu_s"] = time.process_time() - cpu_started
+    clocks.stamp(state)
     state["complete"] = True
     checkpoint()
     workers.barrier()

@@ -16,8 +16,6 @@ its slice, DDP averages the gradients, and rank 0 validates and writes.
 from __future__ import annotations
 
 import json
-import math
-import time
 from pathlib import Path
 from typing import Any
 
@@ -33,16 +31,10 @@ from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.policy.configuration_policy import PolicyConfig, TrainConfig
 from d2a_bench.policy.data import EpisodeArrays, augment_clip, load_episodes, sample_clips
 from d2a_bench.policy.modeling_policy import GRIPPER, MultimodalPolicy
+from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
 
 CHECKPOINT_SCHEMA = "d2a-bench/policy/2"
 """2: the head predicts (cos 2q7, sin 2q7) for the wrist (``modeling_policy``)."""
-
-
-def cosine_lr(step: int, total: int, base: float, warmup: int) -> float:
-    """Linear warm-up, then cosine decay to 0 at ``total``."""
-    if step < warmup:
-        return base * (step + 1) / warmup
-    return base * 0.5 * (1 + math.cos(math.pi * min(1.0, (step - warmup) / max(1, total - warmup))))
 
 
 def evaluate(model: MultimodalPolicy, data: EpisodeArrays, episodes: int | None = None) -> dict[str, float]:
@@ -200,7 +192,7 @@ def _train(
         state["complete"] = False  # asked for more steps: extend the finished run
     if state.get("complete"):
         return state
-    started = time.monotonic() - state["wall_s"]
+    clocks = Clocks(state)
     if state["stage"] == "autoencoder":
         model.autoencoder.requires_grad_(True)
         ae_net = workers.wrap(model.autoencoder)
@@ -212,18 +204,15 @@ def _train(
             rgb = torch.from_numpy(data.rgb[e, i]).permute(0, 3, 1, 2).float() / 255.0
             dep = torch.from_numpy(data.depth[e, i].astype(np.float32))[:, None].expand(-1, 3, -1, -1)
             x = torch.cat([rgb, dep]).to(workers.device)
-            for group in ae_opt.param_groups:
-                group["lr"] = cosine_lr(state["step"], train.ae_steps, train.ae_lr, train.warmup_steps)
             loss = F.l1_loss(ae_net(x), x)
-            ae_opt.zero_grad()
-            loss.backward()
-            ae_opt.step()
+            lr = cosine_lr(state["step"], train.ae_steps, train.ae_lr, train.warmup_steps)
+            optimizer_step(ae_opt, loss, lr)
             state["step"] += 1
             l1 = workers.mean(loss.detach())
             bar.update()
             bar.set_postfix(l1=f"{l1:.4f}")
             if state["step"] % train.checkpoint_every == 0 or state["step"] == train.ae_steps:
-                state["wall_s"] = time.monotonic() - started
+                clocks.stamp(state)
                 state["log"].append({"stage": "autoencoder", "step": state["step"], "l1": l1})
                 checkpoint()
         bar.close()
@@ -239,16 +228,11 @@ def _train(
         if train.augment:  # on the whole batch, so the generator advances alike in every process
             batch = (*augment_clip(*batch[:4], rng), batch[4])
         rgb, dep, joints, grip, t0 = (x[mine].to(workers.device) for x in batch)
-        for group in opt.param_groups:
-            group["lr"] = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
         loss = policy_loss(net, model, (rgb, dep, joints, grip, t0), train.gripper_weight)
-        opt.zero_grad()
-        loss.backward()
-        torch.nn.utils.clip_grad_norm_(params, 1.0)
-        opt.step()
+        lr = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
+        optimizer_step(opt, loss, lr, clip=params)
         state["step"] += 1
-        value = workers.mean(loss.detach())
-        running = value if running is None else 0.98 * running + 0.02 * value
+        running = smoothed(running, workers.mean(loss.detach()))
         bar.update()
         bar.set_postfix(loss=f"{running:.4f}")
         last = state["step"] == train.steps
@@ -260,10 +244,10 @@ def _train(
                 f"gripper acc {figures['gripper_acc']:.3f}"
             )
         if state["step"] % train.checkpoint_every == 0 or last:
-            state["wall_s"] = time.monotonic() - started
+            clocks.stamp(state)
             checkpoint(complete=last)
     bar.close()
-    state["wall_s"] = time.monotonic() - started
+    clocks.stamp(state)
     checkpoint(complete=True)
     if workers.is_main:
         (out.with_suffix(".log.json")).write_text(json.dumps(state["log"], indent=1))
