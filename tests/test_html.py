@@ -43,3 +43,49 @@ def test_page_has_the_summary_every_case_and_its_videos(tmp_path):
     ]
     assert all(link is None or "://" not in link for link in links)
     assert ("table", {"id": "summary"}) in parser.tags and ("table", {"id": "cases"}) in parser.tags
+
+
+def test_report_page_pairs_runs_on_the_same_seeds(tmp_path):
+    """report --out writes index.html with the paired table: both / only A / only B / neither as
+    counted from the two runs' cases, and the sign test's p; both runs' cases are rows."""
+    import shutil
+
+    from d2a_bench.evaluation.report import merge_report, sign_test_p
+
+    folders = []
+    for name, source in (("ours", "ours/standard.json"), ("ff", "ablation/first-frame.json")):
+        (tmp_path / name).mkdir()
+        shutil.copy(REPO / "benchmarks/results" / source, tmp_path / name / "results.json")
+        folders.append(tmp_path / name)
+    merge_report(folders, tmp_path / "report")
+    a, b = (json.loads((f / "results.json").read_text()) for f in folders)
+    wins_a = {c["seed"] for c in a["cases"] if c["success"]}
+    wins_b = {c["seed"] for c in b["cases"] if c["success"]}
+    seeds = {c["seed"] for c in a["cases"]} & {c["seed"] for c in b["cases"]}
+    both, only_a, only_b = len(wins_a & wins_b), len(wins_a - wins_b), len(wins_b - wins_a)
+    assert len(seeds) == 100 and only_a > 0
+
+    class Cells(Elements):
+        def __init__(self) -> None:
+            super().__init__()
+            self.table: str | None = None
+            self.cells: list[str] = []
+
+        def handle_starttag(self, tag, attrs):
+            super().handle_starttag(tag, attrs)
+            if tag == "table":
+                self.table = dict(attrs).get("id")
+
+        def handle_data(self, data):
+            if self.table == "paired" and self.tags[-1][0] == "td":
+                self.cells.append(data)
+
+    parser = Cells()
+    parser.feed((tmp_path / "report" / "index.html").read_text())
+    neither = len(seeds) - both - only_a - only_b
+    expected = [str(v) for v in (len(seeds), both, only_a, only_b, neither)]
+    assert parser.cells[2:7] == expected and float(parser.cells[7]) == float(
+        f"{sign_test_p(only_a, only_b):.3g}"
+    )
+    rows = [t for t, attrs in parser.tags if t == "tr" and "data-reason" in attrs]
+    assert len(rows) == a["n_cases"] + b["n_cases"]
