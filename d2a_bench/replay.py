@@ -63,6 +63,8 @@ class Outcome:
     max_lift_m: float
     gripper_commands: NDArray[np.float64]
     """(N-1,) the thresholded gripper commands that were executed."""
+    rgb: NDArray[np.uint8]
+    """(N, H, W, 3) the camera's frames of the replay (every env step renders them anyway)."""
 
 
 def smooth(rows: NDArray[np.floating], window: int) -> NDArray[np.float64]:
@@ -124,12 +126,13 @@ def replay(
     targets = smooth(joints, config.smoothing_frames)[1:]
     commands = hysteresis(gripper, config.close_above, config.open_below)[1:]
 
-    _, info = env.reset(seed=check_seed(seed))
-    infos = [info]
+    obs, info = env.reset(seed=check_seed(seed))
+    infos, frames = [info], [obs["rgb"]]
     grasped = False
     released_high_off_target = False
     for target, g in zip(targets, commands, strict=True):
-        _, _, terminated, _, info = env.step(np.r_[target, g].astype(np.float32))
+        obs, _, terminated, _, info = env.step(np.r_[target, g].astype(np.float32))
+        frames.append(obs["rgb"])
         was_grasped = infos[-1]["is_grasped"]
         grasped |= info["is_grasped"]
         if was_grasped and not info["is_grasped"]:
@@ -141,6 +144,7 @@ def replay(
             break
     while len(infos) < n:  # a diverged run holds its last good state
         infos.append(infos[-1])
+        frames.append(frames[-1])
     pos = np.array([i["object_pos_m"] for i in infos])
     px, _ = project(pos, base.intrinsics, base.T_world_cam)
     final = infos[-1]
@@ -152,6 +156,7 @@ def replay(
         grasped=grasped,
         max_lift_m=float(final["max_lift_m"]),
         gripper_commands=commands,
+        rgb=np.stack(frames),
     )
 
 

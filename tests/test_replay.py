@@ -18,7 +18,7 @@ def _rows(ep):
 
 
 def test_replaying_the_expert_reproduces_its_outcome(make):
-    """On 20 seeds, replaying the expert's own commands gives the expert's outcome and object path."""
+    """On 20 seeds, replaying the expert's own commands gives the expert's outcome, object path and frames."""
     env, judge = make(), make()
     expert = PickPlaceExpert(env)
     for seed in range(900, 920):
@@ -27,6 +27,7 @@ def test_replaying_the_expert_reproduces_its_outcome(make):
         out = replay(judge, seed, joints, gripper)
         assert out.success == ep.success, f"seed {seed}: {out.reason}"
         np.testing.assert_allclose(out.object_pos_m, ep.object_pose[:, :3], atol=1e-9)
+        assert np.array_equal(out.rgb, ep.rgb)  # the replay's own frames, for the run page
 
 
 def test_failures_are_explained(make):

@@ -143,8 +143,6 @@ class Scored:
     record: dict[str, Any]
     video: Video | None = None
     outcome: Outcome | None = None
-    joints: NDArray[np.float64] | None = None
-    """(N, 7) the policy's joint rows."""
 
 
 def _mean(x: NDArray[np.floating]) -> float:
@@ -206,7 +204,7 @@ def score_case(
     record.update(video_metrics(case, video, episode, consistency or {}))
     record["replay_traj_l1_px"] = trajectory_l1_px(case.trajectory, outcome.object_px)
     record["timing_s"]["metrics"] = time.perf_counter() - start
-    return Scored(record, video, outcome, pred.joints)
+    return Scored(record, video, outcome)
 
 
 def video_metrics(

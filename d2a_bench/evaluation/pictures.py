@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -70,28 +69,3 @@ def case_media(folder: Path, case: Case, video: Video, replay_rgb: NDArray[np.ui
         write_mp4(tmp, np.asarray(frames), case.fps)
         tmp.replace(folder / f"{name}.mp4")
         _gif(folder / f"{name}.gif", frames, case.fps, fast_palette=True)
-
-
-def replay_frames(
-    env: Any, seed: int, joints: NDArray[np.float64], commands: NDArray[np.float64], smoothing_frames: int
-) -> NDArray[np.uint8]:
-    """(N, H, W, 3) frames of the replay, run again for the picture (the scored replay does not render).
-
-    Args:
-        joints: (N, 7) the policy's joint rows [rad]; rows 1.. are the targets, smoothed as scored.
-        commands: (N-1,) the replay's gripper commands.
-        smoothing_frames: The scored replay's moving-average width.
-    """
-    from d2a_bench.replay import smooth
-
-    obs, _ = env.reset(seed=seed)
-    frames = [obs["rgb"]]
-    targets = smooth(joints, smoothing_frames)[1:]
-    for target, g in zip(targets, commands, strict=False):
-        obs, _, terminated, _, _ = env.step(np.r_[target, g].astype(np.float32))
-        frames.append(obs["rgb"])
-        if terminated:
-            break
-    while len(frames) < len(joints):
-        frames.append(frames[-1])
-    return np.stack(frames)

@@ -153,19 +153,15 @@ def _score_one(index: int, root: Path, generation: Generation | None) -> dict[st
     record["timing_s"]["case"] = setup_s
     pictures = index < SIDE_BY_SIDE_CASES or args.get("videos", True)
     if pictures and scored.video is not None and scored.outcome is not None:
-        assert scored.joints is not None  # set with the outcome
-        from d2a_bench.evaluation.pictures import case_media, replay_frames, side_by_side
+        from d2a_bench.evaluation.pictures import case_media, side_by_side
 
         start = time.perf_counter()
-
-        frames = replay_frames(
-            state["env"], seed, scored.joints, scored.outcome.gripper_commands, replay_config.smoothing_frames
-        )
+        frames = scored.outcome.rgb  # the scored replay's own frames
         if index < SIDE_BY_SIDE_CASES:
             side_by_side(root / "side_by_side" / f"{case.case_id}.gif", case, scored.video, frames)
         if args.get("videos", True):
             case_media(root / CASE_MEDIA / case.case_id, case, scored.video, frames)
-        # Rendering the replay and encoding the pictures: the cost of the run page (--no-videos skips most).
+        # Encoding the pictures: the cost of the run page (--no-videos skips most of it).
         record["timing_s"]["media"] = time.perf_counter() - start
     return record
 
