@@ -27,7 +27,9 @@ def main() -> None:
             f"{args.run}: no case timed its pictures (it ran with --no-videos, or before media was timed)"
         )
     per_case = doc["timing"]["mean_per_case_s"]
-    files = [f for f in (args.run / "cases").rglob("*") if f.is_file()]
+    from d2a_bench.evaluation.html import CASE_MEDIA
+
+    files = [f for f in (args.run / CASE_MEDIA).rglob("*") if f.is_file()]
     total = sum(f.stat().st_size for f in files)
     by_kind = {
         ext: sum(f.stat().st_size for f in files if f.suffix == ext) for ext in (".mp4", ".gif", ".png")

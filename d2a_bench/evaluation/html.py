@@ -16,6 +16,8 @@ from pathlib import Path
 from typing import Any
 
 PAGE_FILE = "index.html"
+CASE_MEDIA = "cases"
+"""A run's folder of per-case pictures: ``<case_id>/{reference.png, generated.*, replay.*}``."""
 
 _STYLE = """
 body { font-family: system-ui, sans-serif; margin: 1.5em; color: #222; }
@@ -76,7 +78,7 @@ def _rel(path: Path, page_dir: Path) -> str:
 
 def _media(run: Path, case_id: str, name: str) -> tuple[Path | None, Path | None]:
     """(mp4, gif) of one case's ``name`` video, where present."""
-    folder = run / "cases" / case_id
+    folder = run / CASE_MEDIA / case_id
     mp4, gif = folder / f"{name}.mp4", folder / f"{name}.gif"
     if name == "generated" and not mp4.is_file():
         cached = sorted((run / "videos").glob(f"{case_id}-*/rgb.mp4"))
@@ -144,7 +146,7 @@ def case_rows(run: Path, results: dict[str, Any], page_dir: Path) -> list[str]:
     for c in results["cases"]:
         case_id = c["case_id"]
         reason = case_reason(c)
-        ref = run / "cases" / case_id / "reference.png"
+        ref = run / CASE_MEDIA / case_id / "reference.png"
         ref_cell = (
             f'<td><img class="media" src="{_e(_rel(ref, page_dir))}" alt="reference"></td>'
             if ref.is_file()

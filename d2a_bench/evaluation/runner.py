@@ -27,6 +27,7 @@ from d2a_bench.cases.layout import case_dirname
 from d2a_bench.checks import check_count
 from d2a_bench.errors import D2AError, InvalidArgumentError
 from d2a_bench.evaluation.case_eval import VIDEO_CACHE, Generation, obtain_video, read_generated, score_case
+from d2a_bench.evaluation.html import CASE_MEDIA, write_page
 from d2a_bench.evaluation.records import (
     SHARDS_DIR,
     RunClock,
@@ -34,7 +35,7 @@ from d2a_bench.evaluation.records import (
     forget_records,
     write_shard_records,
 )
-from d2a_bench.evaluation.report import SCHEMA, summarise, write_outputs
+from d2a_bench.evaluation.report import PLOT_FILE, SCHEMA, summarise, write_outputs
 from d2a_bench.executors import ExecutorLike, Job, Shard, Stage, owned, plan_shards, worker_state
 from d2a_bench.methods.base import Video
 from d2a_bench.methods.registry import make_method
@@ -44,8 +45,6 @@ from d2a_bench.versions import versions
 
 IDENTITY_FILE = "evaluation.json"
 SIDE_BY_SIDE_CASES = 4
-CASE_MEDIA = "cases"
-"""Per case: reference image, generated and replay videos (MP4 + GIF) for ``index.html``."""
 """How many of the first cases get a side-by-side picture."""
 TORCH_THREADS = 1
 """Torch threads of every evaluation worker, on every executor (results depend on it in the last bits)."""
@@ -236,9 +235,9 @@ def evaluate(
             cacheable method's generation runs as tasks of their own, apart from scoring, and
             the scoring task sets the case up again (~0.5 s a case here); without, one task
             does both.
-        videos: Write every case's reference image and videos for ``index.html`` (the replay is
-            run again with rendering, about 0.5 s a case here); without, the first 4 cases
-            still get their side-by-side GIF.
+        videos: Write every case's reference image and videos for ``index.html`` (from the
+            scored replay's frames; about 0.2 s a case here); without, the first 4 cases still
+            get their side-by-side GIF.
 
     Returns:
         The content of ``out/results.json``.
@@ -342,8 +341,5 @@ def evaluate(
         shard_size=size,
     )
     write_outputs(out, results_doc)
-    from d2a_bench.evaluation.html import write_page
-    from d2a_bench.evaluation.report import PLOT_FILE
-
     write_page([(out, results_doc)], out, plot_file=PLOT_FILE)
     return results_doc
