@@ -4,8 +4,9 @@ Reads a finished ``d2a-bench evaluate`` folder (nothing is run again):
 
     python benchmarks/bench_run_page.py runs/ablation/eval-point
 
-The time is each case's ``timing_s.media`` (rendering the replay again, writing the reference
-image, two MP4s and two GIFs), against the whole per-case time beside it.
+The time is each case's ``timing_s.media`` (writing the reference image, two MP4s and two GIFs
+from the generated video and the scored replay's own frames), against the whole per-case time
+beside it.
 """
 
 from __future__ import annotations
