@@ -9,7 +9,7 @@ error and pixel L1 against the ground-truth render. ``d2a-bench evaluate
 (use validation seeds, e.g. ``--seed 500000``, to compare sampler settings).
 
     python benchmarks/bench_generator.py [--generator full|PATH] [--episodes 20] [--seed 2000000]
-        [--steps N] [--threads 2] [--picture docs/generator_samples.png]
+        [--steps N] [--threads 2] [--dtype auto|float32|bfloat16] [--picture docs/generator_samples.png]
 
 ``--picture`` writes, for the first four cases, the reference image and generated RGB
 frames, the generated depth below them, and the ground-truth render under that.
@@ -31,6 +31,7 @@ def main() -> None:
     parser.add_argument("--env", default="D2A-PickPlace-v0")
     parser.add_argument("--steps", type=int, help="sampler steps (default: the checkpoint's)")
     parser.add_argument("--threads", type=int, default=2)
+    parser.add_argument("--dtype", default="auto", help="the denoiser's dtype (d2a_bench.precision)")
     parser.add_argument("--picture", help="write sample strips of the first 4 cases to this PNG")
     args = parser.parse_args()
 
@@ -47,7 +48,7 @@ def main() -> None:
     from d2a_bench.replay import EVALUATOR_REPLAY, replay
     from d2a_bench.rollout import record_episode
 
-    pipe = load_generator(args.generator, threads=args.threads)
+    pipe = load_generator(args.generator, threads=args.threads, dtype=args.dtype)
     if args.steps:
         pipe.config = replace(pipe.config, sample_steps=args.steps)
     policy = load_policy("rgbd" if pipe.config.spec.depth else "rgb")
@@ -84,7 +85,8 @@ def main() -> None:
     cfg = pipe.config
     print(
         f"generator {args.generator} ({cfg.spec.label}, {cfg.sample_steps} sampler steps), {args.env}, "
-        f"{args.episodes} seeds from {args.seed}, {args.threads} threads\n"
+        f"{args.episodes} seeds from {args.seed}, {args.threads} threads, denoiser in "
+        f"{pipe.precision.describe()}\n"
     )
     print("| figure | value |\n|---|---|")
     print(f"| sampling + decoding per case (median) | {np.median(seconds):.2f} s |")

@@ -128,6 +128,7 @@ def _train_generator(args: argparse.Namespace) -> int:
         ("val_cases", args.val_cases),
         ("val_every", args.val_every),
         ("batch", args.batch),
+        ("dtype", args.dtype),
     )
     overrides = {k: v for k, v in asked if v is not None}
     if config.cogvideox is not None:
@@ -443,6 +444,16 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--image-size", type=int, help="--config paper: square frame side (default the paper's 320)"
+    )
+    from d2a_bench.precision import DTYPES
+
+    p.add_argument(
+        "--dtype",
+        choices=DTYPES,
+        default="auto",
+        help="the denoiser's compute type. auto: bfloat16 autocast where the device computes it "
+        "natively (AMX or AVX-512 BF16 CPUs, bf16-capable GPUs), else float32; the checkpoint "
+        "records what each sitting used",
     )
     _add_device_argument(p, "train-generator")
     p.set_defaults(run=_train_generator)

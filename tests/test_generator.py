@@ -34,7 +34,7 @@ from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
 
 SMALL_AE = AutoencoderConfig(latent_channels=4, widths=(8, 8, 8))
 DDP_TRAIN = GeneratorTrainConfig(
-    ae_steps=2, ae_batch=4, steps=3, batch=4, warmup_steps=0, checkpoint_every=1, threads=1
+    ae_steps=2, ae_batch=4, steps=3, batch=4, warmup_steps=0, checkpoint_every=1, threads=1, dtype="float32"
 )
 
 
@@ -51,7 +51,8 @@ SMALL_UNET = UNetConfig(
 
 
 def small_config(variant: str = "full") -> GeneratorConfig:
-    """A generator small enough to train in seconds (float32, so runs compare exactly)."""
+    """A generator small enough to train in seconds (the tests that compare runs exactly train it
+    with ``GeneratorTrainConfig(dtype="float32")``)."""
     return GeneratorConfig(
         variant=variant,
         unet=SMALL_UNET,
@@ -59,7 +60,6 @@ def small_config(variant: str = "full") -> GeneratorConfig:
         text_dim=16,
         object_dim=8,
         sample_steps=2,
-        bf16=False,
     )
 
 

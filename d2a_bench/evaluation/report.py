@@ -41,8 +41,8 @@ def _mean_of(cases: list[dict[str, Any]], key: str) -> float | None:
     return float(np.mean(values)) if values else None
 
 
-RUN_FIELDS = ("timing", "timing_s")
-"""Keys of ``results.json`` (top level and per case) that measure the run rather than the method."""
+RUN_FIELDS = ("timing", "timing_s", "compute")
+"""Keys of ``results.json`` (top level and per case) that describe the run rather than the method."""
 
 
 def without_run_fields(doc: dict[str, Any]) -> dict[str, Any]:
@@ -63,14 +63,17 @@ def summarise(
     versions: dict[str, str],
     executor: dict[str, Any] | None = None,
     shard_size: int = 1,
+    compute: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The ``results.json`` document of one run (DESIGN.md's fields, and more).
 
     Everything about how the run went (wall time, executor, workers, shard size,
     per-case seconds; ``wall_s`` is this run's, ``wall_s_all_runs`` that of every run that
     scored cases into the folder) is under ``timing`` and the cases' ``timing_s``
-    (:data:`RUN_FIELDS`); the rest depends only on the method, the cases and the
-    versions, whichever executor ran them.
+    (:data:`RUN_FIELDS`); what it computed on (the CPU's capability, the dtype of the method's
+    networks and of the policy) under ``compute``. The rest depends only on the method, the
+    cases and the versions, whichever executor ran them (the method's dtype, which changes its
+    videos, is also in ``method_config``).
     """
     n = len(cases)
     wins = sum(bool(c["success"]) for c in cases)
@@ -113,6 +116,7 @@ def summarise(
             "shard_size": shard_size,
             "mean_per_case_s": timing,
         },
+        "compute": compute or {},
         "config": config,
         "versions": versions,
         "cases": cases,
@@ -175,9 +179,20 @@ def results_markdown(runs: list[dict[str, Any]]) -> str:
         )
         lines.append(
             f"- {r['method_label']}: {reasons}. Wall time {wall} on {workers} "
-            f"({t.get('executor', 'local')} executor); per case: {per}."
+            f"({t.get('executor', 'local')} executor); per case: {per}.{_computed(r)}"
         )
     return "\n".join(lines) + "\n" + _NOTES
+
+
+def _computed(r: dict[str, Any]) -> str:
+    """A sentence such as ``Computed in float32 (auto) on a CPU with AVX2.``; empty for runs made
+    before ``compute`` was recorded."""
+    compute = r.get("compute") or {}
+    if not compute:
+        return ""
+    method = compute.get("method") or {}
+    dtype = f" in {method['dtype']} ({method.get('dtype_requested', '?')})" if "dtype" in method else ""
+    return f" Computed{dtype} on a CPU with {compute.get('cpu_capability', '?')}."
 
 
 def plot(runs: list[dict[str, Any]], path: Path) -> None:

@@ -165,6 +165,19 @@ def _score_one(index: int, root: Path, generation: Generation | None) -> dict[st
     return record
 
 
+def _compute(probe: Any) -> dict[str, Any]:
+    """What the run computed on: the CPU's capability, and the dtype of the method's networks
+    (as resolved in this process; local workers run on the same CPU) and of the policy."""
+    from d2a_bench.precision import cpu_capability
+
+    return {
+        "cpu_capability": cpu_capability(),
+        "torch_threads": TORCH_THREADS,
+        "method": probe.compute(),
+        "policy": {"dtype": "float32"},  # the judges run without autocast
+    }
+
+
 def _resolve_cases(
     probe: Any, env_id: str | None, episodes: int | None, seed: int | None, suite: str | None
 ) -> tuple[str, int, int, str | None]:
@@ -279,6 +292,7 @@ def evaluate(
             if i < episodes and r.get("inputs_digest") == probe.inputs_digest(case_dirname(i))
         }
         probe_cacheable = probe.cacheable
+        compute = _compute(probe)
     finally:
         probe.close()
     todo = [i for i in range(episodes) if i not in done]
@@ -339,6 +353,7 @@ def evaluate(
         versions=versions(),
         executor=ran,
         shard_size=size,
+        compute=compute,
     )
     write_outputs(out, results_doc)
     write_page([(out, results_doc)], out, plot_file=PLOT_FILE)

@@ -8,6 +8,7 @@ from typing import Any
 from d2a_bench.generator.checkpoint import read_checkpoint
 from d2a_bench.generator.configuration_generator import get_variant
 from d2a_bench.policy.card import seed_ranges
+from d2a_bench.precision import describe_sittings
 
 
 def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = None) -> str:
@@ -33,6 +34,7 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         f"complete: {state.get('complete', False)}",
         f"- denoiser wall time: {state['wall_s'] / 60:.1f} min on 2 CPU cores"
         + (f" ({state['cpu_s'] / 60:.0f} CPU-min)" if state.get("cpu_s") else ""),
+        f"- denoiser computed in: {_precision(state, cfg)}",
         f"- parameters: denoiser {params / 1e6:.2f} M, autoencoder {ae_params / 1e6:.2f} M",
         f"- {_backbone(cfg)}, {cfg['sample_steps']} sampler steps",
         f"- objective: x0 prediction, weight min(SNR + 1, {train['min_snr_gamma']:g}), timesteps drawn "
@@ -69,6 +71,14 @@ def _backbone(cfg: dict[str, Any]) -> str:
         f"spatial and prompt attention at levels {u['attention_levels']}, trained on windows of "
         f"{u['train_window']} frames"
     )
+
+
+def _precision(state: dict[str, Any], cfg: dict[str, Any]) -> str:
+    """The run's recorded dtypes; for runs made before they were recorded, what its config ordered."""
+    if state.get("precision"):
+        return describe_sittings(state["precision"])
+    ordered = "bfloat16 autocast" if cfg.get("bf16") else "float32"
+    return f"{ordered} (its config's order; trained before d2a-bench recorded the dtype and CPU)"
 
 
 def _minutes(seconds: float | None) -> str:

@@ -53,9 +53,15 @@ def read_checkpoint(path: Path) -> dict[str, Any]:
     return ckpt
 
 
-def load_generator(name_or_path: str | Path, threads: int | None = None) -> Any:
+def load_generator(name_or_path: str | Path, threads: int | None = None, dtype: str = "auto") -> Any:
     """A trained generator, by shipped variant name (``full``, ...) or checkpoint path: a
-    ``Draw2ActPipeline`` (tiny config) or a ``CogVideoXDraw2ActPipeline`` (paper config)."""
+    ``Draw2ActPipeline`` (tiny config) or a ``CogVideoXDraw2ActPipeline`` (paper config).
+
+    ``dtype``: what its denoiser computes in (``d2a_bench.precision.DTYPES``; ``auto`` takes
+    bfloat16 only where the device has it natively), whatever the checkpoint was trained in."""
+    from d2a_bench.precision import check_dtype
+
+    check_dtype(dtype)
     from d2a_bench.generator.configuration_generator import VARIANTS
 
     path = resolve_generator(name_or_path)
@@ -73,16 +79,18 @@ def load_generator(name_or_path: str | Path, threads: int | None = None) -> Any:
     except InvalidArgumentError as exc:
         raise GeneratorCheckpointError(f"{path}: {exc}") from None
     if cfg.backbone == "cogvideox":
-        return load_cogvideox_generator(path, ckpt, cfg)
+        return load_cogvideox_generator(path, ckpt, cfg, dtype)
     text = Draw2ActPipeline.text_encoder(cfg)
     model = build_denoiser(cfg, text.dim)
     model.load_state_dict({k: v.float() for k, v in ckpt["model"].items()})
     ae = FrameAutoencoder(cfg.autoencoder)
     ae.load_state_dict({k: v.float() for k, v in ckpt["autoencoder"].items()})
-    return Draw2ActPipeline(cfg, ae, model, text)
+    return Draw2ActPipeline(cfg, ae, model, text, dtype)
 
 
-def load_cogvideox_generator(path: Path, ckpt: dict[str, Any], cfg: GeneratorConfig) -> Any:
+def load_cogvideox_generator(
+    path: Path, ckpt: dict[str, Any], cfg: GeneratorConfig, dtype: str = "auto"
+) -> Any:
     """A paper-config checkpoint on top of its pretrained folder: the folder it was trained on when
     it is still there, else ``$D2A_COGVIDEOX_WEIGHTS``; the transformer's config must match."""
     import os
@@ -110,11 +118,11 @@ def load_cogvideox_generator(path: Path, ckpt: dict[str, Any], cfg: GeneratorCon
     model = build_model(cfg, parts).to(cfg.cogvideox.dtype)
     load_trained(model, ckpt["model"])
     model.eval()
-    return CogVideoXDraw2ActPipeline(cfg, parts, model)
+    return CogVideoXDraw2ActPipeline(cfg, parts, model, dtype)
 
 
 def export_release(checkpoint: Path, release: Path) -> Path:
-    """A shippable copy: weights in float16 (sampling runs in float32), configs and logs, no optimizer."""
+    """A shippable copy: weights in float16 (loaded back as float32), configs and logs, no optimizer."""
     ckpt = read_checkpoint(checkpoint)
     keep: dict[str, Any] = {
         k: ckpt[k]

@@ -149,9 +149,12 @@ class GeneratorConfig:
     """Fraction of the noise's variance shared by all frames of a video (0: independent frames).
     Measured (``benchmarks/bench_generator_design.py``, equal CPU time): 0.5 lowered the trajectory
     error from 12.0 to 10.2 px at the same joint error."""
-    bf16: bool = True
-    """Run the denoiser under bfloat16 autocast, in training and sampling (AMX on these CPUs:
-    about 2x faster for the U-Net, see ``benchmarks/bench_generator.py``)."""
+    bf16: bool = field(default=False, compare=False)
+    """A record of how the denoiser was trained: under bfloat16 autocast (at least in part; the
+    checkpoint's ``state["precision"]`` says which steps) or in float32. Not an order: the dtype a
+    process trains or samples in is chosen where it runs (``d2a_bench.precision``: ``auto``
+    takes bfloat16 only where the device computes it natively). Left out of config equality, so
+    that a run resumes on a CPU of another kind."""
     depth_near_m: float = 0.85
     depth_far_m: float = 2.0
     """Depth is clipped to [near, far] and scaled to [0, 1] before encoding (as the policy does)."""
@@ -285,6 +288,15 @@ class GeneratorTrainConfig:
     val_cases: int = 4
     seed: int = 0
     threads: int = 2
+    dtype: str = "auto"
+    """``auto`` (bfloat16 autocast where the device computes it natively, else float32),
+    ``float32`` or ``bfloat16`` (see ``d2a_bench.precision``); the dtype each sitting of a run
+    actually used is recorded in its checkpoint's ``state["precision"]``."""
+
+    def __post_init__(self) -> None:
+        from d2a_bench.precision import check_dtype
+
+        check_dtype(self.dtype)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

@@ -4,7 +4,9 @@ Sampling uses diffusers' DPM-Solver++ (``DPMSolverMultistepScheduler``) with
 the training noise schedule and ``config.sample_steps`` steps, every frame at
 once. Frame 0 of the output is the case's own first frame (RGB and depth), as
 every method is given it; frames 1 .. N-1 are generated. The denoiser runs
-under bfloat16 autocast when ``config.bf16`` is set (AMX on CPUs that have it).
+under bfloat16 autocast where the pipeline's precision says so (``dtype``:
+``auto`` takes bfloat16 only where the device computes it natively, see
+``d2a_bench.precision``); the frame autoencoder always runs in float32.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from d2a_bench.generator.modeling_unet import Draw2ActUNet
 from d2a_bench.generator.text_encoder import TextEncoder, get_text_encoder
 from d2a_bench.methods.base import Video
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
+from d2a_bench.precision import resolve_precision
 
 
 def noise_schedule(config: GeneratorConfig) -> dict[str, Any]:
@@ -61,11 +64,6 @@ def initial_noise(shape: tuple[int, ...], sharing: float, generator: torch.Gener
     return (1 - sharing) ** 0.5 * own + sharing**0.5 * common
 
 
-def autocast(config: GeneratorConfig, device: torch.device) -> Any:
-    """bfloat16 autocast on ``device`` when the config asks for it (else a no-op context)."""
-    return torch.autocast(device.type, dtype=torch.bfloat16, enabled=config.bf16)
-
-
 def image_tensor(image: NDArray[np.uint8]) -> torch.Tensor:
     """(H, W, 3) uint8 -> (1, 3, H, W) in [0, 1]."""
     return torch.from_numpy(np.array(image, copy=True)).permute(2, 0, 1).float()[None] / 255.0
@@ -75,13 +73,22 @@ class Draw2ActPipeline:
     """A trained generator ready to make videos; build it with ``generator.checkpoint.load_generator``."""
 
     def __init__(
-        self, config: GeneratorConfig, autoencoder: FrameAutoencoder, model: Denoiser, text: TextEncoder
+        self,
+        config: GeneratorConfig,
+        autoencoder: FrameAutoencoder,
+        model: Denoiser,
+        text: TextEncoder,
+        dtype: str = "auto",
     ) -> None:
         self.config = config
         self.autoencoder = autoencoder.eval()
         self.model = model.eval()
         self.text = text
         self.objects = object_encoder(config) if config.spec.object_features else None
+        self.dtype = dtype
+        """What was asked for the denoiser (``d2a_bench.precision.DTYPES``)."""
+        self.precision = resolve_precision(dtype, self.device)
+        """What the denoiser computes in on its device (resolved again by :meth:`to`)."""
 
     @property
     def device(self) -> torch.device:
@@ -92,6 +99,7 @@ class Draw2ActPipeline:
         """Moves the networks (conditions and outputs stay on the CPU)."""
         self.model.to(device)
         self.autoencoder.to(device)
+        self.precision = resolve_precision(self.dtype, self.device)
         return self
 
     @staticmethod
@@ -151,7 +159,7 @@ class Draw2ActPipeline:
         scheduler = sampler(cfg)
         scheduler.set_timesteps(cfg.sample_steps, device=self.device)
         for t in scheduler.timesteps:
-            with autocast(cfg, self.device):
+            with self.precision.autocast():
                 pred = self.model(
                     x, t.expand(b), c["reference"], c["text"], c["text_valid"], c["objects"], c["base"]
                 )

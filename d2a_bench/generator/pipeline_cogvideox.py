@@ -33,6 +33,7 @@ from d2a_bench.generator.conditioning import Conditions, case_conditions, object
 from d2a_bench.generator.configuration_generator import GeneratorConfig
 from d2a_bench.generator.modeling_cogvideox import Draw2ActCogVideoX
 from d2a_bench.methods.base import Video
+from d2a_bench.precision import resolve_precision
 
 WEIGHTS_ENV = "D2A_COGVIDEOX_WEIGHTS"
 PARTS = {
@@ -184,11 +185,17 @@ def depth_video(rel: NDArray[np.floating]) -> torch.Tensor:
 class CogVideoXDraw2ActPipeline:
     """A paper-config generator ready to make videos (``generator.checkpoint.load_generator``)."""
 
-    def __init__(self, config: GeneratorConfig, parts: PretrainedParts, model: Draw2ActCogVideoX) -> None:
+    def __init__(
+        self, config: GeneratorConfig, parts: PretrainedParts, model: Draw2ActCogVideoX, dtype: str = "auto"
+    ) -> None:
         self.config = config
         self.parts = parts
         self.model = model
         self.objects = object_encoder(config) if config.spec.object_features else None
+        self.dtype = dtype
+        """What was asked for the transformer's autocast (``d2a_bench.precision.DTYPES``); its
+        weights' own dtype is ``CogVideoXConfig.weights_dtype``, a memory choice."""
+        self.precision = resolve_precision(dtype, self.device)
 
     @property
     def device(self) -> torch.device:
@@ -197,6 +204,7 @@ class CogVideoXDraw2ActPipeline:
     def to(self, device: torch.device | str) -> CogVideoXDraw2ActPipeline:
         for module in (self.model, self.parts.vae, self.parts.text_encoder):
             module.to(device)
+        self.precision = resolve_precision(self.dtype, self.device)
         return self
 
     @torch.no_grad()
@@ -268,7 +276,7 @@ class CogVideoXDraw2ActPipeline:
         dpm = isinstance(scheduler, CogVideoXDPMScheduler)  # its step also takes the previous x0
         for i, t in enumerate(timesteps):
             inp = scheduler.scale_model_input(x, t)
-            with torch.autocast(self.device.type, dtype=torch.bfloat16, enabled=self.config.bf16):
+            with self.precision.autocast():
                 pred = self.model(inp, t.expand(b), dev["reference"], dev["text"], dev["objects"])
             flat = pred.float().flatten(1, 2)  # the schedulers step any shape; modalities as frames
             if dpm:

@@ -20,7 +20,7 @@ takes its equal slice of each global batch and DDP averages the gradients.
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -38,13 +38,13 @@ from d2a_bench.generator.configuration_generator import GeneratorConfig, Generat
 from d2a_bench.generator.data import VideoSet, load_videos
 from d2a_bench.generator.pipeline import (
     Draw2ActPipeline,
-    autocast,
     build_denoiser,
     initial_noise,
     noise_schedule,
 )
 from d2a_bench.generator.validation import validate
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
+from d2a_bench.precision import record_sitting, resolve_precision
 from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
 
 
@@ -219,7 +219,8 @@ def _train(
     model = build_denoiser(cfg, text.dim).to(workers.device)
     if cfg.backbone == "unet":
         model = model.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
-    pipe = Draw2ActPipeline(cfg, ae, model, text)
+    precision = resolve_precision(train.dtype, workers.device)
+    pipe = Draw2ActPipeline(cfg, ae, model, text, precision.requested)
     opt = torch.optim.AdamW(model.parameters(), lr=train.lr, weight_decay=train.weight_decay)
     state: dict[str, Any] = {
         "step": 0,
@@ -233,6 +234,9 @@ def _train(
         model.load_state_dict(resumed["model"])
         opt.load_state_dict(resumed["optimizer"])
         state = resumed["state"]
+    earlier_bf16 = bool(resumed and resumed["generator_config"].get("bf16"))
+    cfg = replace(cfg, bf16=record_sitting(state, precision, earlier_bf16))  # a record, not an order
+    pipe.config = cfg
     lat = latent_set(data, pipe, progress, set_stats=resumed is None)
     model.train()
     net = workers.wrap(model)
@@ -277,7 +281,7 @@ def _train(
         noise, t = noise[mine].to(workers.device), t[mine].to(workers.device)
         c = {k: None if v is None else v[mine].to(workers.device) for k, v in drawn.cond.items()}
         xt = schedule.add_noise(x0, noise, t)
-        with autocast(cfg, workers.device):
+        with precision.autocast():
             pred = net(xt, t, c["reference"], c["text"], c["text_valid"], c["objects"], c["base"], frames)
         assert c["base"] is not None
         # What moves weighs more: most of a frame is the static scene of the first frame.

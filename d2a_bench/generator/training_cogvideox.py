@@ -8,7 +8,8 @@ the noise. Timesteps are uniform over the scheduler's training steps, the
 loss is the mean squared error over the generated latents (RGB and depth,
 not the reference frame), and the VAE and T5 are frozen.
 
-Memory: bfloat16 autocast (``config.bf16``), gradient checkpointing of every
+Memory: bfloat16 autocast where the GPU has it (``GeneratorTrainConfig.dtype``, see
+``d2a_bench.precision``), gradient checkpointing of every
 transformer block (``CogVideoXConfig.gradient_checkpointing``), and episodes
 read from disk a batch at a time (50K videos of 69 frames do not fit in
 memory). ``CogVideoXConfig.lora_rank`` trains LoRA adapters instead of the
@@ -24,6 +25,7 @@ from __future__ import annotations
 
 import random
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -47,6 +49,7 @@ from d2a_bench.generator.pipeline_cogvideox import (
     load_pretrained,
 )
 from d2a_bench.generator.training import read_resumable
+from d2a_bench.precision import record_sitting
 from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
 
 
@@ -134,7 +137,8 @@ def _train(
     model = build_model(cfg, parts).to(cfg.cogvideox.dtype)  # the new layers as the pretrained ones
     if cfg.cogvideox.gradient_checkpointing:
         model.transformer.enable_gradient_checkpointing()
-    pipe = CogVideoXDraw2ActPipeline(cfg, parts, model).to(workers.device)
+    pipe = CogVideoXDraw2ActPipeline(cfg, parts, model, train.dtype).to(workers.device)
+    precision = pipe.precision
     params = [p for p in model.parameters() if p.requires_grad]
     opt = torch.optim.AdamW(params, lr=train.lr, weight_decay=train.weight_decay)
     state: dict[str, Any] = {"step": 0, "log": [], "wall_s": 0.0, "cpu_s": 0.0, "complete": False}
@@ -143,6 +147,9 @@ def _train(
         opt.load_state_dict(resumed["optimizer"])
         state = resumed["state"]
     state["load_s"] = load_s
+    earlier_bf16 = bool(resumed and resumed["generator_config"].get("bf16"))
+    cfg = replace(cfg, bf16=record_sitting(state, precision, earlier_bf16))  # a record, not an order
+    pipe.config = cfg
     model.train()
     net = workers.wrap(model)
     noise_schedule = parts.scheduler()
@@ -196,7 +203,7 @@ def _train(
         xt = a.sqrt() * x0 + (1 - a).sqrt() * noise
         target = a.sqrt() * noise - (1 - a).sqrt() * x0 if parts.prediction_type == "v_prediction" else noise
         objects = None if cond["objects"] is None else cond["objects"].to(workers.device)
-        with torch.autocast(workers.device.type, dtype=torch.bfloat16, enabled=cfg.bf16):
+        with precision.autocast():
             pred = net(xt, t, cond["reference"], cond["text"], objects)
         loss = (pred.float() - target).pow(2).mean()
         lr = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)

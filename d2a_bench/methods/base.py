@@ -82,6 +82,11 @@ class VideoGenerator(abc.ABC):
         """
         return None
 
+    def compute(self) -> dict[str, Any]:
+        """What the method's networks compute in and on, for ``results.json``'s ``compute``
+        (``d2a_bench.precision.Precision.record``); empty for methods that run none."""
+        return {}
+
     def bound_cases(self) -> CaseSet | None:
         """The cases this method's outputs were made for, when it knows them (None: any cases).
 

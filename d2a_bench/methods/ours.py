@@ -12,8 +12,12 @@ from d2a_bench.methods.base import MethodError, Video, VideoGenerator
 class Ours(VideoGenerator):
     """Options: ``variant`` (``full`` by default, or an ablation of ``generator.VARIANTS``),
     ``checkpoint`` (default: the shipped checkpoint of that variant), ``steps`` (sampler steps),
-    ``seed`` (sampler noise; the case's index is added), ``threads`` (torch threads per worker)
-    and ``device`` (``cpu``, the default, or ``cuda``: the paper config's generator wants a GPU)."""
+    ``seed`` (sampler noise; the case's index is added), ``threads`` (torch threads per worker),
+    ``device`` (``cpu``, the default, or ``cuda``: the paper config's generator wants a GPU) and
+    ``dtype`` (``auto``, the default: bfloat16 autocast only where the device computes it
+    natively, else float32; ``float32`` or ``bfloat16`` force it; see ``d2a_bench.precision``).
+    The two dtypes give slightly different videos, so the dtype that ran is part of
+    :meth:`config` (the video cache and a run folder's identity)."""
 
     name = "ours"
 
@@ -25,6 +29,7 @@ class Ours(VideoGenerator):
         seed: str | int = 0,
         threads: str | int = 1,
         device: str = "cpu",
+        dtype: str = "auto",
     ) -> None:
         from dataclasses import replace
 
@@ -33,7 +38,7 @@ class Ours(VideoGenerator):
 
         spec = get_variant(variant)
         self.checkpoint = resolve_generator(checkpoint or variant)
-        self.pipeline = load_generator(checkpoint or variant, threads=int(threads))
+        self.pipeline = load_generator(checkpoint or variant, threads=int(threads), dtype=dtype)
         if self.pipeline.config.variant != variant:
             raise InvalidArgumentError(
                 f"{self.checkpoint} is a {self.pipeline.config.variant!r} generator, not {variant!r}"
@@ -62,7 +67,11 @@ class Ours(VideoGenerator):
             "checkpoint": file_digest(self.checkpoint),
             "steps": self.pipeline.config.sample_steps,
             "seed": self.seed,
+            "dtype": self.pipeline.precision.dtype,
         }
+
+    def compute(self) -> dict[str, Any]:
+        return self.pipeline.precision.record()  # type: ignore[no-any-return]
 
     def generate(self, case: Case, truth: Video | None = None) -> Video:
         size = self.pipeline.config.image_size

@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from d2a_bench.checkpoint_io import load_checkpoint
+from d2a_bench.precision import describe_sittings
 
 
 def seed_ranges(seeds: list[int]) -> str:
@@ -36,6 +37,7 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         f"- policy steps: {state['step']} of {train['steps']} (batch {train['batch']} clips of "
         f"{train['clip_frames']} frames), complete: {state.get('complete', False)}",
         f"- wall time: {state['wall_s'] / 60:.1f} min on 2 CPU cores",
+        f"- computed in: {describe_sittings(state.get('precision'))}",
         f"- parameters: {params / 1e6:.2f} M",
         "",
         f"## Validation during training (the first {train['val_episodes']} held-out episodes, whole videos)",

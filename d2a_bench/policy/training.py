@@ -31,6 +31,7 @@ from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.policy.configuration_policy import PolicyConfig, TrainConfig
 from d2a_bench.policy.data import EpisodeArrays, augment_clip, load_episodes, sample_clips
 from d2a_bench.policy.modeling_policy import GRIPPER, MultimodalPolicy
+from d2a_bench.precision import record_sitting, resolve_precision
 from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
 
 CHECKPOINT_SCHEMA = "d2a-bench/policy/2"
@@ -192,6 +193,9 @@ def _train(
         state["complete"] = False  # asked for more steps: extend the finished run
     if state.get("complete"):
         return state
+    # The policy trains without autocast, on every CPU (its figures were measured so); the
+    # record says so, with the CPU it ran on (d2a_bench.precision).
+    record_sitting(state, resolve_precision("float32", workers.device))
     clocks = Clocks(state)
     if state["stage"] == "autoencoder":
         model.autoencoder.requires_grad_(True)
