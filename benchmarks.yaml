@@ -23,7 +23,8 @@ suites:
       oracle: {min_success: 0.7}        # upper bound: ground-truth video
       first-frame: {max_success: 0.1}   # lower bound: nothing moves
       # The shipped generator (full.pt, the video U-Net). Measured: 7/10 (Wilson 39.7-89.2),
-      # trajectory L1 7.90 px, depth PSNR 26.3 dB. Ten cases are noisy, so the success floor
+      # trajectory L1 7.90 px, depth PSNR 26.3 dB (bfloat16, AMX); float32 (AVX2): the same 7
+      # cases, 8.18 px, 26.3 dB. Ten cases are noisy, so the success floor
       # sits well below (a generator that stops moving the arm scores 0/10); the depth floor
       # catches one that falls back to copying the first frame (15.59 dB on these cases), the
       # trajectory ceiling one that loses the objects (first-frame: 14.71 px).
@@ -37,7 +38,8 @@ suites:
       oracle: {min_success: 0.9}
       first-frame: {max_success: 0.05}
       # The shipped generator: 88/100 (Wilson 80.2-93.0), trajectory L1 8.75 px, depth PSNR
-      # 26.6 dB; the floor is below the interval's lower end, so only a real regression fails.
+      # 26.6 dB (bfloat16, AMX); 87/100 (79.0-92.2), 8.81 px, 26.6 dB in float32 (AVX2, where
+      # dtype=auto picks it). The floor is below both intervals, so only a real regression fails.
       ours: {min_success: 0.75, min_depth_psnr_db: 22.0, max_traj_l1_px: 11.0}
   standard-320:
     env: D2A-PickPlace-320-v0
