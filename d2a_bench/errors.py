@@ -45,3 +45,7 @@ class MissingExtraError(D2AError, ImportError):
 
 class CheckpointError(D2AError):
     """A checkpoint is missing, unreadable, unsafe to load, or from another version."""
+
+
+class MethodError(D2AError):
+    """A method failed on a case, or returned something that is not a valid video for it."""

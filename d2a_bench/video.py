@@ -1,4 +1,5 @@
-"""Reading and writing video and lossless image stacks.
+"""Videos: what a method returns for a case (:class:`Video`), and reading and writing video and
+lossless image stacks.
 
 RGB goes to H.264 MP4 (what video models train on); depth and masks never go
 through a lossy codec: depth is stored as 16-bit millimetres, masks as packed
@@ -7,15 +8,45 @@ bits, both in compressed ``.npz`` files.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import av
 import numpy as np
 from numpy.typing import NDArray
 
 from d2a_bench.camera import NO_RETURN_DEPTH_M
-from d2a_bench.errors import DatasetError
+from d2a_bench.errors import DatasetError, MethodError
+
+if TYPE_CHECKING:
+    from d2a_bench.conditioning.case import Case
+
+
+@dataclass(frozen=True, eq=False)
+class Video:
+    """What a method returns for a case (and what the oracle replays): RGB frames, maybe depth."""
+
+    rgb: NDArray[np.uint8]
+    """(N, H, W, 3) frames."""
+    depth_m: NDArray[np.float32] | None = None
+    """(N, H, W) planar depth [m], for methods that generate depth."""
+
+    def check(self, case: Case) -> None:
+        """Raises :class:`~d2a_bench.errors.MethodError` unless this is a video of the case's frame
+        count and size."""
+        rgb = np.asarray(self.rgb)
+        want = (case.n_frames, case.height, case.width, 3)
+        if rgb.dtype != np.uint8 or rgb.shape != want:
+            raise MethodError(f"expected a uint8 RGB video of shape {want}, got {rgb.dtype} {rgb.shape}")
+        if self.depth_m is not None:
+            depth = np.asarray(self.depth_m)
+            if depth.shape != want[:3]:
+                raise MethodError(f"expected a depth video of shape {want[:3]}, got {depth.shape}")
+            if not np.all(np.isfinite(depth)):
+                raise MethodError("the depth video has NaN or infinite values")
+
 
 DEPTH_SCALE_MM = 1000.0
 DEPTH_MAX_MM = round(NO_RETURN_DEPTH_M * DEPTH_SCALE_MM)

@@ -301,3 +301,26 @@ def project_target(env: PickPlaceEnv) -> np.ndarray:
 
     xy, _ = project(np.array([[*env.layout.target_xy_m, 0.0]]), env.intrinsics, env.T_world_cam)
     return xy[0]
+
+
+GYMNASIUM_SECTIONS = (
+    "Description",
+    "Action Space",
+    "Observation Space",
+    "Rewards",
+    "Starting State",
+    "Episode End",
+    "Arguments",
+    "Version History",
+)
+
+
+def test_env_documentation_has_gymnasiums_sections_and_every_ids_history():
+    """The class docstring reads as Gymnasium's MuJoCo envs do, and its version history names
+    every registered id, so that a change to one has a place to be recorded."""
+    doc = PickPlaceEnv.__doc__ or ""
+    headings = [line.strip()[3:] for line in doc.splitlines() if line.strip().startswith("## ")]
+    assert headings == list(GYMNASIUM_SECTIONS)
+    history = doc.split("## Version History", 1)[1]
+    for env_id in ENV_IDS:
+        assert f"``{env_id}``" in history, env_id

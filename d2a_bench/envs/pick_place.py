@@ -1,24 +1,4 @@
-"""``D2A-PickPlace-*``: Franka Panda pick-and-place with an RGB-D camera.
-
-Task and success (thresholds in the env's YAML, ``success:``): the episode
-succeeds when, at its last frame, the manipulated object's centre lies within
-``position_tolerance_m`` of the target centre in the table plane, the object
-rests on the table (bottom within ``rest_height_tolerance_m`` of the table
-top, speed below ``rest_speed_m_s``), no finger touches it, and at some point
-it was lifted at least ``min_lift_m`` above its start (a pick, not a push).
-``info["success"]`` reports this condition at every step; the reward is 1.0
-while it holds and 0.0 otherwise, with dense shaping terms in
-``info["reward_terms"]``.
-
-Action: ``Box(8)``, 7 absolute arm joint targets [rad] and a gripper command in
-[0, 1] (0 open, 1 closed); one action per video frame, the targets ramped
-linearly from the previous action's over the frame. Targets outside the joint
-limits (or a command outside [0, 1]) are clipped to them and
-``info["action_clipped"]`` is True; a non-finite action is refused. Observation: a ``Dict``
-with ``rgb`` (H, W, 3) uint8, ``depth`` (H, W) float32 planar depth [m] and
-``joints`` (8,): the arm joint angles [rad] and the gripper opening [m].
-The time limit (N-1 steps for N frames) belongs to the registration.
-"""
+"""``D2A-PickPlace-*``: Franka Panda pick-and-place with an RGB-D camera (see :class:`PickPlaceEnv`)."""
 
 from __future__ import annotations
 
@@ -59,13 +39,83 @@ _RAMP_CHUNKS = 8
 
 
 class PickPlaceEnv(MujocoEnv):
-    """Pick-and-place with a Franka Panda; see the module docstring.
+    """Pick one object and place it on a target region with a Franka Panda, seen by an RGB-D camera.
+
+    ## Description
+
+    A table with one object to move (a cube, can, cup or block, of random size, colour and
+    yaw) among up to two distractors, and an unmarked target region. A fixed third-person
+    camera records every frame in RGB and planar depth; the prompt a case gives a video model
+    names the object by colour and shape (``d2a_bench.prompt``). The arm is the Panda of the
+    ``gymnasium-robotics`` package (its kitchen assets), loaded from there; the scene's MJCF is
+    ``assets/scenes/pick_place_scene.xml``. Every number of the scene, camera, episode and
+    success test is in the env id's YAML (``envs/<ID>.yaml``).
+
+    ## Action Space
+
+    ``Box(8)``: 7 absolute arm joint targets [rad] and a gripper command in [0, 1] (0 open,
+    1 closed); one action per video frame, the targets ramped linearly from the previous
+    action's over the frame. Targets outside the joint limits (or a command outside [0, 1])
+    are clipped to them and ``info["action_clipped"]`` is True; a non-finite action or one of
+    another shape is refused with :class:`~d2a_bench.errors.InvalidArgumentError`.
+
+    ## Observation Space
+
+    A ``Dict``: ``rgb`` (H, W, 3) uint8; ``depth`` (H, W) float32 planar depth [m] (pixels
+    that see no geometry get 65.535 m); ``joints`` (8,) float64, the arm joint angles [rad]
+    and the gripper opening [m]. H, W from the YAML (128x128 for ``-v0``).
+
+    ## Rewards
+
+    1.0 while the success condition holds, else 0.0. Dense shaping terms are returned in
+    ``info["reward_terms"]``, never summed into the reward: ``reach`` (minus the end
+    effector's distance to the object [m]), ``grasp`` (1 while both fingers touch it),
+    ``lift`` (its highest lift so far over ``min_lift_m``, at most 1) and ``place`` (minus
+    its distance to the target in the table plane [m]).
+
+    Success (thresholds under ``success:`` in the YAML): the object's centre lies within
+    ``position_tolerance_m`` of the target's in the table plane, it rests on the table
+    (bottom within ``rest_height_tolerance_m`` of the table top, speed below
+    ``rest_speed_m_s``), no finger touches it, and at some point it was lifted at least
+    ``min_lift_m`` above its start (a pick, not a push). ``info["success"]`` reports it at
+    every step; benchmarks read it at the last frame.
+
+    ## Starting State
+
+    ``reset(seed=s)`` alone determines the scene: the object's shape, size, colour, position
+    and yaw, the distractors and the target are drawn from ``self.np_random`` within the
+    YAML's regions (no overlaps; the object fits on the target); the arm starts at its home
+    pose with the gripper open.
+
+    ## Episode End
+
+    Terminated when the simulation diverges (MuJoCo's bad-acceleration/position/velocity
+    warnings or non-finite state; the last good state is shown and ``info["sim_diverged"]``
+    is True). Truncated by the registration's time limit: N-1 steps for the N frames of the
+    YAML's ``episode.frames`` (48 steps for ``-v0``), so that an episode is N frames.
+    Success does not end an episode.
+
+    ## Arguments
+
+    ``gymnasium.make(ID, render_mode=...)`` with ``ID`` one of ``d2a-bench envs``:
 
     Args:
-        config: The env config, or the path of its YAML file.
+        config: The env config, a registered id, or the path of a YAML file.
         render_mode: ``rgb_array``, ``depth_array``, ``rgbd_tuple``, ``human`` (a pygame
             window, ``d2a-bench[human]``; refused here when pygame or a display is missing)
             or None.
+
+    Every step's ``info`` also holds ``object_pos_m``, ``object_quat_wxyz``, ``object_px``
+    (its centre in pixels), ``object_rel_depth``, ``target_pos_m``, ``ee_pos_m``,
+    ``is_grasped`` and ``max_lift_m``.
+
+    ## Version History
+
+    - ``D2A-PickPlace-v0`` (128x128, 49 frames at 8 fps, the Panda's collision meshes),
+      ``D2A-PickPlace-320-v0`` (the same scenes at 320x320 with the visual meshes) and
+      ``D2A-PickPlace-Paper-v0`` (the paper's 69 frames at 320x320): d2a-bench 0.1, the
+      first release. A change to what a seed's episode looks like or how it is scored
+      makes a new ``-v1`` YAML; the ``-v0`` files stay as they are.
     """
 
     # gymnasium reads render modes from the class before constructing it.

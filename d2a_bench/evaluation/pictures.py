@@ -11,7 +11,7 @@ from PIL import Image
 
 from d2a_bench.conditioning.case import Case
 from d2a_bench.conditioning.reference import depth_image
-from d2a_bench.methods.base import Video
+from d2a_bench.video import Video
 
 
 def side_by_side_frames(case: Case, video: Video, replay_rgb: NDArray[np.uint8]) -> list[NDArray[np.uint8]]:

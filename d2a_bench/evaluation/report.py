@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from d2a_bench.errors import DatasetError
+from d2a_bench.metrics.fields import MEAN_FIELDS
 from d2a_bench.metrics.scores import wilson_interval
 from d2a_bench.outdir import write_json
 
@@ -19,20 +20,6 @@ SCHEMA = "d2a-bench/results/1"
 RESULTS_FILE = "results.json"
 TABLE_FILE = "results.md"
 PLOT_FILE = "results.png"
-
-MEAN_FIELDS = (
-    "traj_l1_px",
-    "traj_l1_norm",
-    "replay_traj_l1_px",
-    "tracker_found",
-    "flicker",
-    "flicker_background",
-    "motion_smoothness_linear",
-    "depth_ssim",
-    "depth_psnr_db",
-    "subject_consistency_dinov2",
-    "background_consistency_clip",
-)
 
 
 def _mean_of(cases: list[dict[str, Any]], key: str) -> float | None:

@@ -28,6 +28,7 @@ from d2a_bench.checks import check_count
 from d2a_bench.errors import D2AError, InvalidArgumentError
 from d2a_bench.evaluation.case_eval import VIDEO_CACHE, Generation, obtain_video, read_generated, score_case
 from d2a_bench.evaluation.html import CASE_MEDIA, write_page
+from d2a_bench.evaluation.job import EvaluationJob
 from d2a_bench.evaluation.records import (
     SHARDS_DIR,
     RunClock,
@@ -37,11 +38,11 @@ from d2a_bench.evaluation.records import (
 )
 from d2a_bench.evaluation.report import PLOT_FILE, SCHEMA, summarise, write_outputs
 from d2a_bench.executors import ExecutorLike, Job, Shard, Stage, owned, plan_shards, worker_state
-from d2a_bench.methods.base import Video
 from d2a_bench.methods.registry import make_method
 from d2a_bench.outdir import claim, remove_stale_temporaries
 from d2a_bench.replay import EVALUATOR_REPLAY, ReplayConfig
 from d2a_bench.versions import versions
+from d2a_bench.video import Video
 
 IDENTITY_FILE = "evaluation.json"
 SIDE_BY_SIDE_CASES = 4
@@ -73,30 +74,39 @@ def _case(index: int) -> tuple[int, Any, Any, float]:
     from d2a_bench.rollout import record_episode
 
     state = worker_state()
-    seed = state["args"]["base_seed"] + index
+    seed = _job().base_seed + index
     start = time.perf_counter()
     episode = record_episode(state["env"], seed, state["expert"])
     case, _ = case_from_episode(episode, case_dirname(index))
     return seed, episode, case, time.perf_counter() - start
 
 
+def _job() -> EvaluationJob:
+    """This worker's job, rebuilt once from the executor's JSON-ready arguments."""
+    state = worker_state()
+    if "job" not in state:
+        state["job"] = EvaluationJob.from_dict(state["args"])
+    job: EvaluationJob = state["job"]
+    return job
+
+
 def _method() -> Any:
     state = worker_state()
     if "method" not in state:
-        args = state["args"]
-        state["method"] = make_method(args["method"], **args["method_options"])
+        job = _job()
+        state["method"] = make_method(job.method, **job.method_options)
     return state["method"]
 
 
 def _generate_stage(shard: Shard, previous: None = None) -> dict[int, Generation]:
     """The shard's videos into the cache (a task of its own on Ray, where it may hold GPUs)."""
-    args = worker_state()["args"]
-    method, cache = _method(), Path(args["root"]) / VIDEO_CACHE
+    job = _job()
+    method, cache = _method(), Path(job.root) / VIDEO_CACHE
     made = {}
     for index in shard.indices:
         seed, episode, case, _ = _case(index)
         _, made[index] = obtain_video(
-            method, case, seed, Video(episode.rgb, episode.depth_m), cache, args["force"]
+            method, case, seed, Video(episode.rgb, episode.depth_m), cache, job.force
         )
     return made
 
@@ -107,34 +117,31 @@ def _score_stage(shard: Shard, generated: dict[int, Generation] | None = None) -
     ``generated`` is the ``generate`` stage's result when generation ran as a
     task of its own; without it the method generates here.
     """
-    state = worker_state()
-    args = state["args"]
+    state, job = worker_state(), _job()
     if "policies" not in state:
         from d2a_bench.metrics.consistency import consistency_backends
 
-        state["policies"] = _load_policies(args["policy"], args["outputs_depth"])
+        state["policies"] = _load_policies(job.policy, job.outputs_depth)
         state["consistency"] = consistency_backends()
-    root = Path(args["root"])
+    root = Path(job.root)
     records = [_score_one(index, root, (generated or {}).get(index)) for index in shard.indices]
     write_shard_records(root, shard.label, records)
     return records
 
 
 def _score_one(index: int, root: Path, generation: Generation | None) -> dict[str, Any]:
-    state = worker_state()
-    args = state["args"]
+    state, job = worker_state(), _job()
     seed, episode, case, setup_s = _case(index)
     cache = root / VIDEO_CACHE
     video: Video | None
     if generation is None:
         truth = Video(episode.rgb, episode.depth_m)
-        video, generation = obtain_video(_method(), case, seed, truth, cache, args["force"])
+        video, generation = obtain_video(_method(), case, seed, truth, cache, job.force)
     else:
         try:
             video = read_generated(case, cache, generation)
         except (D2AError, OSError, ValueError) as exc:
             video, generation = None, replace(generation, error=f"{type(exc).__name__}: {exc}")
-    replay_config = ReplayConfig(**args["replay"])
     scored = score_case(
         index,
         seed,
@@ -143,14 +150,14 @@ def _score_one(index: int, root: Path, generation: Generation | None) -> dict[st
         video,
         generation,
         state["policies"],
-        args["policy"],
+        job.policy,
         state["env"],
-        replay_config,
+        job.replay,
         state["consistency"],
     )
     record = scored.record
     record["timing_s"]["case"] = setup_s
-    pictures = index < SIDE_BY_SIDE_CASES or args.get("videos", True)
+    pictures = index < SIDE_BY_SIDE_CASES or job.videos
     if pictures and scored.video is not None and scored.outcome is not None:
         from d2a_bench.evaluation.pictures import case_media, side_by_side
 
@@ -158,7 +165,7 @@ def _score_one(index: int, root: Path, generation: Generation | None) -> dict[st
         frames = scored.outcome.rgb  # the scored replay's own frames
         if index < SIDE_BY_SIDE_CASES:
             side_by_side(root / "side_by_side" / f"{case.case_id}.gif", case, scored.video, frames)
-        if args.get("videos", True):
+        if job.videos:
             case_media(root / CASE_MEDIA / case.case_id, case, scored.video, frames)
         # Encoding the pictures: the cost of the run page (--no-videos skips most of it).
         record["timing_s"]["media"] = time.perf_counter() - start
@@ -270,20 +277,24 @@ def evaluate(
             raise InvalidArgumentError(
                 f"method {method!r} outputs no depth; it can only be scored with --policy rgb"
             )
-        config = {
-            "method": method,
-            "method_config": probe.config(),
-            "method_label": probe.label or method,
-            "outputs_depth": probe.outputs_depth,
-            "env_id": env_id,
-            "base_seed": seed,
-            "suite": suite,
-            "policy": policy,
-            "replay": replay_config.to_dict(),
-        }
-        _load_policies(policy, bool(config["outputs_depth"]))  # a missing or broken checkpoint fails here
         out = Path(out)
-        claim(out, IDENTITY_FILE, {"schema": SCHEMA, **config}, "evaluation")
+        job = EvaluationJob(
+            method=method,
+            method_config=probe.config(),
+            method_label=probe.label or method,
+            outputs_depth=probe.outputs_depth,
+            env_id=env_id,
+            base_seed=seed,
+            suite=suite,
+            policy=policy,
+            replay=replay_config,
+            root=str(out),
+            method_options=options,
+            force=force,
+            videos=videos,
+        )
+        _load_policies(policy, job.outputs_depth)  # a missing or broken checkpoint fails here
+        claim(out, IDENTITY_FILE, {"schema": SCHEMA, **job.identity()}, "evaluation")
         done = {} if force else finished_records(out)
         # A case whose inputs changed since it was scored (an edited or deleted video) is scored again.
         done = {
@@ -298,17 +309,6 @@ def evaluate(
     todo = [i for i in range(episodes) if i not in done]
     forget_records(out, todo)  # one record a case: the old ones of cases scored again go
     clock = RunClock(out)
-    args = {
-        "root": str(out),
-        "base_seed": seed,
-        "method": method,
-        "method_options": options,
-        "policy": policy,
-        "outputs_depth": config["outputs_depth"],
-        "replay": replay_config.to_dict(),
-        "force": force,
-        "videos": videos,
-    }
     wins = sum(bool(done[i]["success"]) for i in range(episodes) if i in done)
     counted = episodes - len(todo)
 
@@ -325,11 +325,11 @@ def evaluate(
             raise InvalidArgumentError(f"--generation-gpus needs --executor ray (not {runner.name})")
         if generation_gpus and probe_cacheable:
             stages = (Stage("generate", _generate_stage, gpus=generation_gpus), *stages)
-        job = Job(env_id, args, stages, torch_threads=TORCH_THREADS, desc=f"evaluate {method}")
+        work = Job(env_id, job.to_dict(), stages, torch_threads=TORCH_THREADS, desc=f"evaluate {method}")
         size = shard_size or runner.default_shard_size(len(todo))
         shards = plan_shards(todo, size)
         for _, records in runner.execute(
-            job, shards, total=episodes, progress=progress, postfix=postfix, unit="case"
+            work, shards, total=episodes, progress=progress, postfix=postfix, unit="case"
         ):
             done.update((r["index"], r) for r in records)
         ran = runner.describe()
@@ -345,7 +345,7 @@ def evaluate(
     cases = [done[i] for i in range(episodes)]
     results_doc = summarise(
         cases,
-        config,
+        job.identity(),
         wall_s=clock.elapsed_s(),
         wall_s_all_runs=clock.total_s(),
         n_runs=clock.n_runs,

@@ -95,14 +95,13 @@ def load_cogvideox_generator(
     it is still there, else ``$D2A_COGVIDEOX_WEIGHTS``; the transformer's config must match."""
     import os
 
-    from d2a_bench.generator.modeling_cogvideox import transformer_config
+    from d2a_bench.generator.modeling_cogvideox import load_trained, transformer_config
     from d2a_bench.generator.pipeline_cogvideox import (
         WEIGHTS_ENV,
         CogVideoXDraw2ActPipeline,
         build_model,
         load_pretrained,
     )
-    from d2a_bench.generator.training_cogvideox import load_trained
 
     recorded = ckpt.get("pretrained", {})
     folder = recorded.get("folder", "")
@@ -143,3 +142,18 @@ def export_release(checkpoint: Path, release: Path) -> Path:
     release.parent.mkdir(parents=True, exist_ok=True)
     save_checkpoint(release, keep)
     return release
+
+
+def read_resumable(out: Path, cfg: GeneratorConfig) -> dict[str, Any] | None:
+    """The checkpoint at ``out`` to resume, None when there is none; refuses one of another config."""
+    if not out.is_file():
+        return None
+    ckpt = load_checkpoint(out)
+    # Compared as configs, so that a field added since (at its default) does not count as a change.
+    if ckpt.get("schema") != GENERATOR_SCHEMA or GeneratorConfig.from_dict(ckpt["generator_config"]) != cfg:
+        raise InvalidArgumentError(f"{out} was trained with another config or variant; choose a new --out")
+    if "optimizer" not in ckpt:
+        raise InvalidArgumentError(
+            f"{out} is a release checkpoint (no optimizer state) and cannot be resumed"
+        )
+    return ckpt

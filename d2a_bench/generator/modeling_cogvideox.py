@@ -272,3 +272,17 @@ COGVIDEOX_FUN_5B_TRANSFORMER: dict[str, Any] = {
 }
 """The transformer of CogVideoX-Fun-V1.1-5b-InP as its ``config.json`` sets it (CogVideoX-5b's,
 with 33 input channels: 16 latent, 16 masked-video latent, 1 mask)."""
+
+
+def load_trained(model: torch.nn.Module, trained: dict[str, torch.Tensor]) -> None:
+    """Puts a checkpoint's trained parameters into a model built from the pretrained folder."""
+    own = dict(model.named_parameters())
+    unknown = sorted(set(trained) - set(own))
+    if unknown:
+        raise InvalidArgumentError(
+            f"the checkpoint's parameters {unknown[:3]}... are not in this model: another transformer, "
+            "variant or LoRA rank"
+        )
+    with torch.no_grad():
+        for name, value in trained.items():
+            own[name].copy_(value.to(own[name].dtype))

@@ -23,9 +23,9 @@ from d2a_bench.generator.conditioning import Conditions, case_conditions, object
 from d2a_bench.generator.configuration_generator import GeneratorConfig
 from d2a_bench.generator.modeling_unet import Draw2ActUNet
 from d2a_bench.generator.text_encoder import TextEncoder, get_text_encoder
-from d2a_bench.methods.base import Video
 from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.precision import resolve_precision
+from d2a_bench.video import Video
 
 
 def noise_schedule(config: GeneratorConfig) -> dict[str, Any]:

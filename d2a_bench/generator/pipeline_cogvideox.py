@@ -32,8 +32,8 @@ from d2a_bench.errors import CheckpointError, MissingExtraError
 from d2a_bench.generator.conditioning import Conditions, case_conditions, object_encoder
 from d2a_bench.generator.configuration_generator import GeneratorConfig
 from d2a_bench.generator.modeling_cogvideox import Draw2ActCogVideoX
-from d2a_bench.methods.base import Video
 from d2a_bench.precision import resolve_precision
+from d2a_bench.video import Video
 
 WEIGHTS_ENV = "D2A_COGVIDEOX_WEIGHTS"
 PARTS = {

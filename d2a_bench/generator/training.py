@@ -29,10 +29,10 @@ import torch
 from tqdm import tqdm
 
 from d2a_bench import distributed
-from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
+from d2a_bench.checkpoint_io import save_checkpoint
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.generator.autoencoder_training import load_autoencoder, train_autoencoder
-from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA
+from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA, read_resumable
 from d2a_bench.generator.conditioning import case_conditions
 from d2a_bench.generator.configuration_generator import GeneratorConfig, GeneratorTrainConfig
 from d2a_bench.generator.data import VideoSet, load_videos
@@ -316,18 +316,3 @@ def _train(
         out.with_suffix(".log.json").write_text(json.dumps(state["log"], indent=1))
     workers.barrier()  # nobody leaves the group while rank 0 still validates or writes
     return state
-
-
-def read_resumable(out: Path, cfg: GeneratorConfig) -> dict[str, Any] | None:
-    """The checkpoint at ``out`` to resume, None when there is none; refuses one of another config."""
-    if not out.is_file():
-        return None
-    ckpt = load_checkpoint(out)
-    # Compared as configs, so that a field added since (at its default) does not count as a change.
-    if ckpt.get("schema") != GENERATOR_SCHEMA or GeneratorConfig.from_dict(ckpt["generator_config"]) != cfg:
-        raise InvalidArgumentError(f"{out} was trained with another config or variant; choose a new --out")
-    if "optimizer" not in ckpt:
-        raise InvalidArgumentError(
-            f"{out} is a release checkpoint (no optimizer state) and cannot be resumed"
-        )
-    return ckpt

@@ -39,16 +39,15 @@ from d2a_bench.conditioning.case import case_from_episode
 from d2a_bench.config import DepthConfig
 from d2a_bench.dataset.reader import read_episode, read_manifest
 from d2a_bench.errors import DatasetError, InvalidArgumentError
-from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA
+from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA, read_resumable
 from d2a_bench.generator.conditioning import case_conditions
 from d2a_bench.generator.configuration_generator import GeneratorConfig, GeneratorTrainConfig
-from d2a_bench.generator.modeling_cogvideox import transformer_config
+from d2a_bench.generator.modeling_cogvideox import load_trained, transformer_config
 from d2a_bench.generator.pipeline_cogvideox import (
     CogVideoXDraw2ActPipeline,
     build_model,
     load_pretrained,
 )
-from d2a_bench.generator.training import read_resumable
 from d2a_bench.precision import record_sitting
 from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
 
@@ -230,17 +229,3 @@ def _train(
     checkpoint()
     workers.barrier()
     return state
-
-
-def load_trained(model: torch.nn.Module, trained: dict[str, torch.Tensor]) -> None:
-    """Puts a checkpoint's trained parameters into a model built from the pretrained folder."""
-    own = dict(model.named_parameters())
-    unknown = sorted(set(trained) - set(own))
-    if unknown:
-        raise InvalidArgumentError(
-            f"the checkpoint's parameters {unknown[:3]}... are not in this model: another transformer, "
-            "variant or LoRA rank"
-        )
-    with torch.no_grad():
-        for name, value in trained.items():
-            own[name].copy_(value.to(own[name].dtype))

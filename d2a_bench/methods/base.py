@@ -15,42 +15,16 @@ of ``d2a-bench evaluate``; see the README for a worked example.
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass
 from typing import Any, ClassVar
-
-import numpy as np
-from numpy.typing import NDArray
 
 from d2a_bench.cases.index import CaseSet
 from d2a_bench.conditioning.case import Case
-from d2a_bench.errors import D2AError
+from d2a_bench.errors import MethodError
+from d2a_bench.video import Video
 
-
-class MethodError(D2AError):
-    """A method failed on a case, or returned something that is not a valid video for it."""
-
-
-@dataclass(frozen=True, eq=False)
-class Video:
-    """What a method returns for a case."""
-
-    rgb: NDArray[np.uint8]
-    """(N, H, W, 3) frames."""
-    depth_m: NDArray[np.float32] | None = None
-    """(N, H, W) planar depth [m], for methods that generate depth."""
-
-    def check(self, case: Case) -> None:
-        """Raises :class:`MethodError` unless this is a video of the case's frame count and size."""
-        rgb = np.asarray(self.rgb)
-        want = (case.n_frames, case.height, case.width, 3)
-        if rgb.dtype != np.uint8 or rgb.shape != want:
-            raise MethodError(f"expected a uint8 RGB video of shape {want}, got {rgb.dtype} {rgb.shape}")
-        if self.depth_m is not None:
-            depth = np.asarray(self.depth_m)
-            if depth.shape != want[:3]:
-                raise MethodError(f"expected a depth video of shape {want[:3]}, got {depth.shape}")
-            if not np.all(np.isfinite(depth)):
-                raise MethodError("the depth video has NaN or infinite values")
+__all__ = ["MethodError", "Video", "VideoGenerator"]
+"""``MethodError`` and ``Video`` live below the methods (``errors``, ``video``), where the
+generators that make videos can import them; they are re-exported here for plugins."""
 
 
 class VideoGenerator(abc.ABC):
