@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 import torch
 
+from d2a_bench.autoencoder.configuration_autoencoder import AutoencoderConfig
+from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.conditioning.case import case_from_episode
 from d2a_bench.dataset.reader import iter_episodes
 from d2a_bench.errors import D2AError, InvalidArgumentError
@@ -29,8 +31,6 @@ from d2a_bench.generator.text_encoder import OfflineTextEncoder, get_text_encode
 from d2a_bench.generator.training import train_generator
 from d2a_bench.generator.validation import validate
 from d2a_bench.methods.registry import make_method
-from d2a_bench.policy.configuration_policy import AutoencoderConfig
-from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
 
 SMALL_AE = AutoencoderConfig(latent_channels=4, widths=(8, 8, 8))
 DDP_TRAIN = GeneratorTrainConfig(

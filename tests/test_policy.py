@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 import torch
 
+from d2a_bench.autoencoder.configuration_autoencoder import AutoencoderConfig
 from d2a_bench.config import DepthConfig
 from d2a_bench.errors import InvalidArgumentError
-from d2a_bench.policy.configuration_policy import AutoencoderConfig, PolicyConfig, TrainConfig
+from d2a_bench.policy.configuration_policy import PolicyConfig, TrainConfig
 from d2a_bench.policy.data import augment_clip, load_episodes, sample_clips
 from d2a_bench.policy.inference import CheckpointError, load_policy, predict
 from d2a_bench.policy.modeling_policy import GRIPPER, OUTPUTS, MultimodalPolicy

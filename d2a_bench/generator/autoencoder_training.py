@@ -16,12 +16,12 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from d2a_bench.autoencoder.configuration_autoencoder import AutoencoderConfig
+from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.generator.configuration_generator import GeneratorTrainConfig
 from d2a_bench.generator.data import VideoSet, dilate
-from d2a_bench.policy.configuration_policy import AutoencoderConfig
-from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
 
 AUTOENCODER_SCHEMA = "d2a-bench/autoencoder/1"

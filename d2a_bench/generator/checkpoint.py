@@ -7,11 +7,11 @@ from typing import Any
 
 import torch
 
+from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
 from d2a_bench.errors import CheckpointError, InvalidArgumentError
 from d2a_bench.generator.configuration_generator import GeneratorConfig
 from d2a_bench.generator.pipeline import Draw2ActPipeline, build_denoiser
-from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
 
 GENERATOR_SCHEMA = "d2a-bench/generator/1"
 SHIPPED_DIR = Path(__file__).resolve().parent / "checkpoints"

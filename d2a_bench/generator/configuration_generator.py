@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, fields
 from typing import Any
 
+from d2a_bench.autoencoder.configuration_autoencoder import AutoencoderConfig
 from d2a_bench.errors import InvalidArgumentError
-from d2a_bench.policy.configuration_policy import AutoencoderConfig
 
 
 @dataclass(frozen=True)

@@ -17,13 +17,13 @@ import numpy as np
 import torch
 from numpy.typing import NDArray
 
+from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.conditioning.case import Case
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.generator.conditioning import Conditions, case_conditions, object_encoder
 from d2a_bench.generator.configuration_generator import GeneratorConfig
 from d2a_bench.generator.modeling_unet import Draw2ActUNet
 from d2a_bench.generator.text_encoder import TextEncoder, get_text_encoder
-from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.precision import resolve_precision
 from d2a_bench.video import Video
 

@@ -29,6 +29,7 @@ import torch
 from tqdm import tqdm
 
 from d2a_bench import distributed
+from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.checkpoint_io import save_checkpoint
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.generator.autoencoder_training import load_autoencoder, train_autoencoder
@@ -43,7 +44,6 @@ from d2a_bench.generator.pipeline import (
     noise_schedule,
 )
 from d2a_bench.generator.validation import validate
-from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.precision import record_sitting, resolve_precision
 from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
 

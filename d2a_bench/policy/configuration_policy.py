@@ -1,32 +1,15 @@
-"""Typed configurations of the frame autoencoder, the policy and their training."""
+"""Typed configurations of the policy and its training (the frame autoencoder's is
+``d2a_bench.autoencoder.configuration_autoencoder``)."""
 
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+from d2a_bench.autoencoder.configuration_autoencoder import AutoencoderConfig
 from d2a_bench.errors import InvalidArgumentError
 
 VARIANTS = ("rgbd", "rgb")
-
-
-@dataclass(frozen=True)
-class AutoencoderConfig:
-    """A convolutional frame autoencoder shared by RGB and (3-channel) depth frames."""
-
-    image_size: int = 128
-    latent_channels: int = 8
-    widths: tuple[int, ...] = (24, 48, 64)
-    """Channels of the stride-2 stages; the latent is image_size / 2**len(widths) wide."""
-
-    @property
-    def latent_size(self) -> int:
-        return self.image_size // 2 ** len(self.widths)
-
-    @staticmethod
-    def from_dict(data: dict[str, Any]) -> AutoencoderConfig:
-        """From ``asdict`` output, also after a round trip through JSON (widths as a list)."""
-        return AutoencoderConfig(**{**data, "widths": tuple(data["widths"])})
 
 
 @dataclass(frozen=True)

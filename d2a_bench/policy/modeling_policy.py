@@ -24,8 +24,8 @@ import math
 import torch
 from torch import nn
 
+from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.policy.configuration_policy import PolicyConfig
-from d2a_bench.policy.modeling_autoencoder import FrameAutoencoder
 
 OUTPUTS = 9
 """Per frame: joints 1-6 (normalised), cos 2q7, sin 2q7, gripper logit."""

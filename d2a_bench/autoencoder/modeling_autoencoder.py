@@ -5,7 +5,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from d2a_bench.policy.configuration_policy import AutoencoderConfig
+from d2a_bench.autoencoder.configuration_autoencoder import AutoencoderConfig
 
 
 def _block(cin: int, cout: int, stride: int) -> nn.Sequential:
