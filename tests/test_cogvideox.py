@@ -21,6 +21,7 @@ from d2a_bench.dataset.reader import iter_episodes
 from d2a_bench.generator.checkpoint import load_generator
 from d2a_bench.generator.conditioning import case_conditions
 from d2a_bench.generator.configuration_generator import CogVideoXConfig, preset
+from d2a_bench.generator.interface import GeneratorPipeline
 from d2a_bench.generator.modeling_cogvideox import (
     COGVIDEOX_FUN_5B_TRANSFORMER,
     Draw2ActCogVideoX,
@@ -178,7 +179,7 @@ def test_dpm_scheduler_samples_a_video_of_the_case(tmp_path, case):
     latents = pipe.sample_latents(cond, torch.Generator().manual_seed(3))
     assert torch.equal(pipe.sample_latents(cond, torch.Generator().manual_seed(3)), latents)
     assert not torch.equal(pipe.sample_latents(cond, torch.Generator().manual_seed(4)), latents)
-    video = pipe.video(latents[0], case)
+    video = pipe.decode_video(latents[0], case)
     video.check(case)
     assert video.depth_m is None and np.array_equal(video.rgb[0], case.first_rgb)
 
@@ -201,7 +202,7 @@ def test_paper_config_trains_reloads_and_is_scored(folder, small_dataset, tmp_pa
     assert state["log"][-1]["val_policy_joint_mae_rad"] >= 0 and (tmp_path / "paper.samples").is_dir()
 
     pipe = load_generator(ckpt)
-    assert isinstance(pipe, CogVideoXDraw2ActPipeline)
+    assert isinstance(pipe, CogVideoXDraw2ActPipeline) and isinstance(pipe, GeneratorPipeline)
     saved = torch.load(ckpt, weights_only=False)["model"]
     name = next(k for k in saved if k.startswith("transformer.patch_embed"))
     assert torch.equal(dict(pipe.model.named_parameters())[name].detach(), saved[name])

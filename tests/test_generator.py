@@ -24,6 +24,7 @@ from d2a_bench.generator.configuration_generator import (
     preset,
 )
 from d2a_bench.generator.data import load_videos
+from d2a_bench.generator.interface import GeneratorPipeline
 from d2a_bench.generator.layers import FusionBlock
 from d2a_bench.generator.modeling_unet import Draw2ActUNet, ObjectFusion
 from d2a_bench.generator.pipeline import Draw2ActPipeline, build_denoiser
@@ -250,6 +251,7 @@ def test_pipeline_makes_a_video_of_the_case(case):
     assert cfg.depth_near_m <= video.depth_m[1:].min() and video.depth_m[1:].max() <= cfg.depth_far_m
     again = pipe.generate(case, seed=1)
     assert np.array_equal(again.rgb, video.rgb), "a seed fixes the sample"
+    assert isinstance(pipe, GeneratorPipeline), "the U-Net pipeline offers the shared interface"
 
 
 @pytest.fixture(scope="module")

@@ -11,6 +11,7 @@ from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
 from d2a_bench.errors import CheckpointError, InvalidArgumentError
 from d2a_bench.generator.configuration_generator import GeneratorConfig
+from d2a_bench.generator.interface import GeneratorPipeline
 from d2a_bench.generator.pipeline import Draw2ActPipeline, build_denoiser
 
 GENERATOR_SCHEMA = "d2a-bench/generator/1"
@@ -53,7 +54,9 @@ def read_checkpoint(path: Path) -> dict[str, Any]:
     return ckpt
 
 
-def load_generator(name_or_path: str | Path, threads: int | None = None, dtype: str = "auto") -> Any:
+def load_generator(
+    name_or_path: str | Path, threads: int | None = None, dtype: str = "auto"
+) -> GeneratorPipeline:
     """A trained generator, by shipped variant name (``full``, ...) or checkpoint path: a
     ``Draw2ActPipeline`` (tiny config) or a ``CogVideoXDraw2ActPipeline`` (paper config).
 
@@ -90,7 +93,7 @@ def load_generator(name_or_path: str | Path, threads: int | None = None, dtype: 
 
 def load_cogvideox_generator(
     path: Path, ckpt: dict[str, Any], cfg: GeneratorConfig, dtype: str = "auto"
-) -> Any:
+) -> GeneratorPipeline:
     """A paper-config checkpoint on top of its pretrained folder: the folder it was trained on when
     it is still there, else ``$D2A_COGVIDEOX_WEIGHTS``; the transformer's config must match."""
     import os

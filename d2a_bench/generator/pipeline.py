@@ -167,7 +167,7 @@ class Draw2ActPipeline:
         return x.cpu()
 
     @torch.no_grad()
-    def decode(self, latents: torch.Tensor, case: Case) -> Video:
+    def decode_video(self, latents: torch.Tensor, case: Case) -> Video:
         """Normalised latents (M, C, T, h, w) of one case -> its video, frame 0 from the case."""
         cfg = self.config
         frames = []
@@ -188,4 +188,4 @@ class Draw2ActPipeline:
         """One video for ``case``; ``seed`` fixes the sampler's noise."""
         cond = self.condition_tensors([case_conditions(case, self.config, self.objects)])
         latents = self.sample_latents(cond, torch.Generator().manual_seed(seed))
-        return self.decode(latents[0], case)
+        return self.decode_video(latents[0], case)

@@ -289,7 +289,7 @@ class CogVideoXDraw2ActPipeline:
             x = step.view(shape)
         return x.cpu()
 
-    def video(self, latents: torch.Tensor, case: Case) -> Video:
+    def decode_video(self, latents: torch.Tensor, case: Case) -> Video:
         """One case's latents (M, F', C, h, w) -> its video, frame 0 from the case."""
         cfg = self.config
         rgb01 = self.decode(latents[:1].to(self.device))[0].cpu()  # (3, F, H, W)
@@ -306,4 +306,4 @@ class CogVideoXDraw2ActPipeline:
         """One video for ``case``; ``seed`` fixes the sampler's noise."""
         cond = self.condition_tensors([case_conditions(case, self.config, self.objects)])
         latents = self.sample_latents(cond, torch.Generator().manual_seed(seed))
-        return self.video(latents[0], case)
+        return self.decode_video(latents[0], case)

@@ -215,7 +215,7 @@ def _train(
         entry: dict[str, Any] = {"step": state["step"], "loss": running}
         if val is not None and workers.is_main and (state["step"] % train.val_every == 0 or last):
             model.eval()
-            entry |= validate(pipe, val, out.with_name(out.stem + ".samples"), state["step"])  # type: ignore[arg-type]
+            entry |= validate(pipe, val, out.with_name(out.stem + ".samples"), state["step"])
             model.train()
         if "val_pixel_l1" in entry or state["step"] % train.checkpoint_every == 0 or last:
             state["log"].append({**entry, "cpu_s": clocks.cpu_s()})

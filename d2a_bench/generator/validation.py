@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from PIL import Image
 
 from d2a_bench.generator.data import VideoSet
-from d2a_bench.generator.pipeline import Draw2ActPipeline
+from d2a_bench.generator.interface import GeneratorPipeline
 from d2a_bench.metrics.scores import trajectory_l1_px
 from d2a_bench.metrics.tracker import track_object
 from d2a_bench.replay import EVALUATOR_REPLAY, replay
@@ -48,7 +48,7 @@ def sample_strip(
     return np.concatenate(rows, 0)
 
 
-def validate(pipe: Draw2ActPipeline, val: VideoSet, folder: Path, step: int) -> dict[str, float]:
+def validate(pipe: GeneratorPipeline, val: VideoSet, folder: Path, step: int) -> dict[str, float]:
     """Samples every case of ``val``; writes ``folder/step_<step>.png``; returns the figures."""
     from d2a_bench.policy.inference import load_policy, predict
     from d2a_bench.registration import make_env

@@ -71,7 +71,7 @@ class Ours(VideoGenerator):
         }
 
     def compute(self) -> dict[str, Any]:
-        return self.pipeline.precision.record()  # type: ignore[no-any-return]
+        return self.pipeline.precision.record()
 
     def generate(self, case: Case, truth: Video | None = None) -> Video:
         size = self.pipeline.config.image_size
