@@ -1,12 +1,14 @@
 """The Draw2Act generator (paper Sec. III), ``--method ours``, at a size two CPU cores can train.
 
 One concept per file, as the policy: ``configuration_generator`` (configs, the
-ablation variants, the ``tiny`` and ``paper`` presets), ``conditioning`` (what a
-case gives the model), ``text_encoder`` (prompt features), ``modeling_unet``
-(the tiny config's video U-Net with the fusion block), ``pipeline`` (sampling a
-case's video), ``autoencoder_training`` and ``training`` (the two stages of
-``train-generator``), ``validation`` (samples and figures during training),
-``checkpoint`` (files, loading, release copies) and ``card`` (model cards).
+ablation variants, the ``tiny`` and ``paper`` presets), ``interface`` (the
+pipeline protocol both backbones satisfy), ``conditioning`` (what a case gives
+the model), ``text_encoder`` (prompt features), ``modeling_unet`` (the tiny
+config's video U-Net with the fusion block), ``pipeline`` (sampling a case's
+video), ``autoencoder_training`` and ``training`` (the two stages of
+``train-generator``; the frame autoencoder itself is ``d2a_bench.autoencoder``),
+``validation`` (samples and figures during training), ``checkpoint`` (files,
+loading, resuming, release copies) and ``card`` (model cards).
 The paper config, a pretrained CogVideoX through diffusers: ``modeling_cogvideox``
 (the paper's changes on the pretrained transformer), ``pipeline_cogvideox``
 (loading a pretrained folder, sampling), ``training_cogvideox`` (fine-tuning)
