@@ -44,7 +44,7 @@ from d2a_bench.generator.pipeline import (
     noise_schedule,
 )
 from d2a_bench.generator.validation import validate
-from d2a_bench.precision import record_sitting, resolve_precision
+from d2a_bench.precision import record_sitting
 from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
 
 
@@ -219,8 +219,8 @@ def _train(
     model = build_denoiser(cfg, text.dim).to(workers.device)
     if cfg.backbone == "unet":
         model = model.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
-    precision = resolve_precision(train.dtype, workers.device)
-    pipe = Draw2ActPipeline(cfg, ae, model, text, precision.requested)
+    pipe = Draw2ActPipeline(cfg, ae, model, text, train.dtype)
+    precision = pipe.precision  # what this sitting trains and validates in
     opt = torch.optim.AdamW(model.parameters(), lr=train.lr, weight_decay=train.weight_decay)
     state: dict[str, Any] = {
         "step": 0,
