@@ -356,10 +356,11 @@ def _add_case_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, help="case i replays seed S + i (default 0)")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="d2a-bench", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+Subcommands = argparse._SubParsersAction  # argparse names no public type for it
 
+
+def _parser_generate(sub: Subcommands) -> None:
+    """Adds ``d2a-bench generate`` and its arguments."""
     p = sub.add_parser("generate", help="record expert demonstrations into a dataset folder")
     p.add_argument("--env", default="D2A-PickPlace-v0", help="registered env id (see `d2a-bench envs`)")
     p.add_argument("--episodes", type=int, required=True, help="number of episodes N")
@@ -368,16 +369,25 @@ def build_parser() -> argparse.ArgumentParser:
     _add_executor_arguments(p)
     p.set_defaults(run=_generate)
 
+
+def _parser_validate(sub: Subcommands) -> None:
+    """Adds ``d2a-bench validate`` and its arguments."""
     p = sub.add_parser("validate", help="re-read a dataset completely; exit 1 if anything is broken")
     p.add_argument("dir")
     p.set_defaults(run=_validate)
 
+
+def _parser_preview(sub: Subcommands) -> None:
+    """Adds ``d2a-bench preview`` and its arguments."""
     p = sub.add_parser("preview", help="write a contact sheet PNG and a GIF of a few episodes")
     p.add_argument("dir")
     p.add_argument("--out", help="output folder (default DIR/preview)")
     p.add_argument("--episodes", type=int, help="episodes to show, one row each (default: the first 8)")
     p.set_defaults(run=_preview)
 
+
+def _parser_export_cases(sub: Subcommands) -> None:
+    """Adds ``d2a-bench export-cases`` and its arguments."""
     p = sub.add_parser("export-cases", help="write benchmark cases for any video model")
     _add_case_arguments(p)
     p.add_argument("--out", required=True, help="output folder (created; a re-run resumes it)")
@@ -390,6 +400,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     p.set_defaults(run=_export_cases)
 
+
+def _parser_export_dataset(sub: Subcommands) -> None:
+    """Adds ``d2a-bench export-dataset`` and its arguments."""
     p = sub.add_parser("export-dataset", help="write a dataset in another format (Minari)")
     p.add_argument("dir", help="a dataset of d2a-bench generate")
     p.add_argument("--format", choices=("minari",), required=True)
@@ -400,6 +413,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="replace a Minari dataset of that name")
     p.set_defaults(run=_export_dataset)
 
+
+def _parser_train_policy(sub: Subcommands) -> None:
+    """Adds ``d2a-bench train-policy`` and its arguments."""
     p = sub.add_parser("train-policy", help="train the video-to-joints policy (resumes an unfinished --out)")
     p.add_argument("--data", required=True, help="training dataset (d2a-bench generate)")
     p.add_argument("--val", help="held-out dataset for validation figures")
@@ -411,7 +427,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_device_argument(p, "train-policy")
     p.set_defaults(run=_train_policy)
 
+
+def _parser_train_generator(sub: Subcommands) -> None:
+    """Adds ``d2a-bench train-generator`` and its arguments."""
     from d2a_bench.generator.configuration_generator import VARIANTS
+    from d2a_bench.precision import DTYPES
 
     p = sub.add_parser("train-generator", help="train the Draw2Act generator (resumes an unfinished --out)")
     p.add_argument("--data", required=True, help="training dataset (d2a-bench generate)")
@@ -445,8 +465,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--image-size", type=int, help="--config paper: square frame side (default the paper's 320)"
     )
-    from d2a_bench.precision import DTYPES
-
     p.add_argument(
         "--dtype",
         choices=DTYPES,
@@ -458,6 +476,9 @@ def build_parser() -> argparse.ArgumentParser:
     _add_device_argument(p, "train-generator")
     p.set_defaults(run=_train_generator)
 
+
+def _parser_evaluate(sub: Subcommands) -> None:
+    """Adds ``d2a-bench evaluate`` and its arguments."""
     p = sub.add_parser("evaluate", help="score a method: generate, regress joints, replay, measure")
     p.add_argument("--method", required=True, help="oracle, first-frame, external, or an installed plugin")
     _add_case_arguments(p)
@@ -508,11 +529,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(run=_evaluate)
 
+
+def _parser_report(sub: Subcommands) -> None:
+    """Adds ``d2a-bench report`` and its arguments."""
     p = sub.add_parser("report", help="merge evaluation runs into one table, plot and paired comparison")
     p.add_argument("dirs", nargs="+", help="results folders of d2a-bench evaluate")
     p.add_argument("--out", help="write report.md, report.png and report.json here")
     p.set_defaults(run=_report)
 
+
+def _parser_check(sub: Subcommands) -> None:
+    """Adds ``d2a-bench check`` and its arguments."""
     p = sub.add_parser("check", help="run a suite's methods; exit 1 when a bound on their figures is broken")
     p.add_argument("--suite", required=True)
     p.add_argument("--benchmarks", help="benchmarks file (default: the shipped benchmarks.yaml)")
@@ -520,8 +547,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     p.set_defaults(run=_check)
 
+
+def _parser_envs(sub: Subcommands) -> None:
+    """Adds ``d2a-bench envs`` and its arguments."""
     p = sub.add_parser("envs", help="list the registered env ids")
     p.set_defaults(run=_envs)
+
+
+COMMANDS = (
+    _parser_generate,
+    _parser_validate,
+    _parser_preview,
+    _parser_export_cases,
+    _parser_export_dataset,
+    _parser_train_policy,
+    _parser_train_generator,
+    _parser_evaluate,
+    _parser_report,
+    _parser_check,
+    _parser_envs,
+)
+"""Every command's parser, in the order ``d2a-bench --help`` lists them."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="d2a-bench", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    for add in COMMANDS:
+        add(sub)
     return parser
 
 
