@@ -27,8 +27,8 @@ def one_step(folder: Path, data: Path, out: Path, gradient_checkpointing: bool, 
     """Runs in its own process: one training step; prints its figures as JSON."""
     from dataclasses import replace
 
-    from d2a_bench.generator.configuration_generator import CogVideoXConfig, preset
-    from d2a_bench.generator.training_cogvideox import paper_train_config, train_cogvideox
+    from d2a_bench.generator.configuration_generator import CogVideoXConfig, paper_train_config, preset
+    from d2a_bench.generator.training_cogvideox import train_cogvideox
 
     cfg = preset("paper", pretrained=str(folder))
     cog = CogVideoXConfig(str(folder), 128, lora_rank, gradient_checkpointing)  # bfloat16 weights

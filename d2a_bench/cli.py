@@ -113,15 +113,8 @@ def _train_policy(args: argparse.Namespace) -> int:
 
 
 def _train_generator(args: argparse.Namespace) -> int:
-    from dataclasses import replace
+    from d2a_bench.generator.configuration_generator import training_preset
 
-    from d2a_bench.generator.configuration_generator import GeneratorTrainConfig, preset
-
-    config = preset(args.config, args.variant, pretrained=args.pretrained or "")
-    if config.cogvideox is None and (args.pretrained or args.lora_rank or args.frames or args.image_size):
-        raise InvalidArgumentError(
-            "--pretrained, --lora-rank, --frames and --image-size are for --config paper"
-        )
     asked = (
         ("steps", args.steps),
         ("ae_steps", args.ae_steps),
@@ -130,24 +123,28 @@ def _train_generator(args: argparse.Namespace) -> int:
         ("batch", args.batch),
         ("dtype", args.dtype),
     )
-    overrides = {k: v for k, v in asked if v is not None}
+    config, train = training_preset(
+        args.config,
+        args.variant,
+        pretrained=args.pretrained or "",
+        lora_rank=args.lora_rank,
+        frames=args.frames,
+        image_size=args.image_size,
+        object_encoder=args.object_encoder,
+        **{k: v for k, v in asked if v is not None},
+    )
     if config.cogvideox is not None:
-        from d2a_bench.generator.training_cogvideox import paper_train_config, train_cogvideox
+        from d2a_bench.generator.training_cogvideox import train_cogvideox
 
         if args.autoencoder_from:
             raise InvalidArgumentError(
                 "--config paper uses its pretrained folder's VAE, not --autoencoder-from"
             )
-        cog = replace(config.cogvideox, lora_rank=args.lora_rank, image_size=args.image_size or 320)
-        config = replace(config, cogvideox=cog, frames=args.frames or config.frames)
-        if args.object_encoder == "patch-projection":  # the offline stand-in for DINOv2
-            config = replace(config, object_encoder="patch-projection", object_dim=64)
-        overrides.pop("ae_steps", None)
         state = train_cogvideox(
             Path(args.data),
             Path(args.out),
             config,
-            paper_train_config(**overrides),
+            train,
             val_dir=Path(args.val) if args.val else None,
             device=args.device,
         )
@@ -158,7 +155,7 @@ def _train_generator(args: argparse.Namespace) -> int:
             Path(args.data),
             Path(args.out),
             config,
-            GeneratorTrainConfig(**overrides),
+            train,
             val_dir=Path(args.val) if args.val else None,
             autoencoder_from=Path(args.autoencoder_from) if args.autoencoder_from else None,
             device=args.device,

@@ -21,7 +21,9 @@ from d2a_bench.generator.configuration_generator import (
     GeneratorConfig,
     GeneratorTrainConfig,
     UNetConfig,
+    paper_train_config,
     preset,
+    training_preset,
 )
 from d2a_bench.generator.data import load_videos
 from d2a_bench.generator.interface import GeneratorPipeline
@@ -195,6 +197,21 @@ def test_paper_preset_is_the_papers_shape_on_a_pretrained_cogvideox():
         GeneratorConfig.from_dict(old)
     with pytest.raises(InvalidArgumentError, match="4k"):
         replace(cfg, frames=50)
+
+
+def test_training_presets_apply_a_commands_choices_and_refuse_the_other_configs():
+    """``tiny`` takes training overrides and refuses paper-only options; ``paper`` starts from the
+    paper's training settings, drops the autoencoder stage and applies its own options."""
+    config, train = training_preset("tiny", "point", steps=7, dtype="float32")
+    assert config == preset("tiny", "point") and (train.steps, train.dtype) == (7, "float32")
+    with pytest.raises(InvalidArgumentError, match="for --config paper"):
+        training_preset("tiny", lora_rank=8)
+    config, train = training_preset(
+        "paper", pretrained="/w", frames=49, image_size=128, object_encoder="patch-projection", ae_steps=3
+    )
+    assert config.cogvideox is not None and config.cogvideox.image_size == 128 and config.frames == 49
+    assert (config.object_encoder, config.object_dim) == ("patch-projection", 64)
+    assert train == paper_train_config()
 
 
 def test_offline_text_encoder_keeps_numbers_near_their_neighbours():

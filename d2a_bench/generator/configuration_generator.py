@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields
-from typing import Any
+from dataclasses import asdict, dataclass, field, fields, replace
+from typing import Any, NamedTuple
 
 from d2a_bench.autoencoder.configuration_autoencoder import AutoencoderConfig
 from d2a_bench.errors import InvalidArgumentError
@@ -300,3 +300,65 @@ class GeneratorTrainConfig:
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
+
+
+def paper_train_config(**overrides: Any) -> GeneratorTrainConfig:
+    """Training settings for the paper config: the paper's 50K AdamW steps, a fine-tuning learning
+    rate, batch 8 (one video per GPU on 8 GPUs), checkpoints every 1000 steps."""
+    base: dict[str, Any] = {
+        "steps": 50000,
+        "batch": 8,
+        "lr": 2e-5,
+        "weight_decay": 1e-4,
+        "warmup_steps": 500,
+        "val_every": 5000,
+        "checkpoint_every": 1000,
+    }
+    return GeneratorTrainConfig(**{**base, **overrides})
+
+
+class TrainingPreset(NamedTuple):
+    """What ``train-generator`` trains: the generator and how to train it."""
+
+    config: GeneratorConfig
+    train: GeneratorTrainConfig
+
+
+def training_preset(
+    name: str,
+    variant: str = "full",
+    *,
+    pretrained: str = "",
+    lora_rank: int = 0,
+    frames: int | None = None,
+    image_size: int | None = None,
+    object_encoder: str = "dinov2",
+    **train: Any,
+) -> TrainingPreset:
+    """The ``tiny`` or ``paper`` preset with a command's choices applied.
+
+    Args:
+        name: ``tiny`` or ``paper`` (see :func:`preset`).
+        variant: The conditioning ablation.
+        pretrained, lora_rank, frames, image_size: ``paper`` only (refused for ``tiny`` when
+            set): the pretrained folder, LoRA rank (0: full fine-tuning), video length and
+            square frame side (default the paper's 69 frames at 320x320).
+        object_encoder: ``paper``: ``dinov2`` (the paper's) or ``patch-projection`` (the
+            offline stand-in, 64 channels).
+        **train: :class:`GeneratorTrainConfig` fields to override (``steps``, ``batch``,
+            ``dtype`` ...); the paper config starts from :func:`paper_train_config`.
+    """
+    config = preset(name, variant, pretrained=pretrained)
+    if config.cogvideox is None:
+        given = {"pretrained": pretrained, "lora_rank": lora_rank, "frames": frames, "image_size": image_size}
+        if any(given.values()):
+            raise InvalidArgumentError(
+                "--pretrained, --lora-rank, --frames and --image-size are for --config paper"
+            )
+        return TrainingPreset(config, GeneratorTrainConfig(**train))
+    cog = replace(config.cogvideox, lora_rank=lora_rank, image_size=image_size or config.cogvideox.image_size)
+    config = replace(config, cogvideox=cog, frames=frames or config.frames)
+    if object_encoder == "patch-projection":  # the offline stand-in for DINOv2
+        config = replace(config, object_encoder="patch-projection", object_dim=64)
+    train.pop("ae_steps", None)  # the paper config's VAE comes pretrained
+    return TrainingPreset(config, paper_train_config(**train))

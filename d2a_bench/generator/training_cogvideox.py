@@ -41,7 +41,11 @@ from d2a_bench.dataset.reader import read_episode, read_manifest
 from d2a_bench.errors import DatasetError, InvalidArgumentError
 from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA, read_resumable
 from d2a_bench.generator.conditioning import case_conditions
-from d2a_bench.generator.configuration_generator import GeneratorConfig, GeneratorTrainConfig
+from d2a_bench.generator.configuration_generator import (
+    GeneratorConfig,
+    GeneratorTrainConfig,
+    paper_train_config,
+)
 from d2a_bench.generator.modeling_cogvideox import load_trained, transformer_config
 from d2a_bench.generator.pipeline_cogvideox import (
     CogVideoXDraw2ActPipeline,
@@ -50,21 +54,6 @@ from d2a_bench.generator.pipeline_cogvideox import (
 )
 from d2a_bench.precision import record_sitting
 from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
-
-
-def paper_train_config(**overrides: Any) -> GeneratorTrainConfig:
-    """Training settings for the paper config: the paper's 50K AdamW steps, a fine-tuning learning
-    rate, batch 8 (one video per GPU on 8 GPUs), checkpoints every 1000 steps."""
-    base: dict[str, Any] = {
-        "steps": 50000,
-        "batch": 8,
-        "lr": 2e-5,
-        "weight_decay": 1e-4,
-        "warmup_steps": 500,
-        "val_every": 5000,
-        "checkpoint_every": 1000,
-    }
-    return GeneratorTrainConfig(**{**base, **overrides})
 
 
 class EpisodeStream:
