@@ -3,9 +3,10 @@
 Autocast to bfloat16 is a speed choice, and whether it pays depends on the chip,
 not on the model. Measured on the machines this project runs on (README,
 "Precision"): on an Intel CPU with AMX the tiny generator's training step runs
-about 2x faster under bfloat16 autocast; on an AMD EPYC with AVX2 only, where
-PyTorch emulates bfloat16, the same autocast is 6x slower for sampling and a 3x3
-convolution 10x slower. So the choice is made where the network runs:
+about 2x faster under bfloat16 autocast and a sampling pass 3x faster; on an AMD
+EPYC with AVX2 only, where PyTorch emulates bfloat16, the same autocast makes the
+training step 14x slower and the sampling pass 10x slower. So the choice is made
+where the network runs:
 
 - ``auto`` (the default everywhere): bfloat16 autocast where the device computes
   bfloat16 natively (a CPU with AMX or AVX-512 BF16; a CUDA GPU for which
