@@ -14,9 +14,10 @@ class EvaluationJob:
     """Everything a worker needs to score cases of one run, and the run's identity.
 
     The identity (:meth:`identity`: method, its config and label, env, seeds, suite, policy,
-    replay) is what ``evaluation.json`` holds and ``results.json`` repeats as ``config``; a
-    folder holding another identity is refused. The rest (where the run writes, what to
-    regenerate, whether to write pictures) says how this run goes.
+    replay: the fields that take part in equality, in the order ``evaluation.json`` has always
+    had them) is what ``evaluation.json`` holds and ``results.json`` repeats as ``config``; a
+    folder holding another identity is refused. The rest (``compare=False``: where the run
+    writes, what to regenerate, whether to write pictures) says how this run goes.
     """
 
     method: str
@@ -40,23 +41,10 @@ class EvaluationJob:
     videos: bool = field(default=True, compare=False)
     """Write every case's pictures for ``index.html``."""
 
-    IDENTITY = (
-        "method",
-        "method_config",
-        "method_label",
-        "outputs_depth",
-        "env_id",
-        "base_seed",
-        "suite",
-        "policy",
-        "replay",
-    )
-    """The fields of :meth:`identity`, in the order ``evaluation.json`` has always had them."""
-
     def identity(self) -> dict[str, Any]:
         """JSON-ready: what ``evaluation.json`` holds (with the results schema) and
-        ``results.json``'s ``config`` repeats."""
-        data = {name: getattr(self, name) for name in self.IDENTITY}
+        ``results.json``'s ``config`` repeats: the compared fields, in their order."""
+        data = {f.name: getattr(self, f.name) for f in fields(self) if f.compare}
         data["replay"] = self.replay.to_dict()
         return data
 
