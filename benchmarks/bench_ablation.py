@@ -100,7 +100,7 @@ def ordering_lines(results: dict[str, dict[str, Any]]) -> list[str]:
 
 
 def main() -> None:
-    from d2a_bench.generator.configuration_generator import VARIANTS
+    from d2a_bench.generator.variants import VARIANTS
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data", required=True, help="training dataset (the same for every variant)")

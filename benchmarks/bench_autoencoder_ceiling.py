@@ -35,7 +35,7 @@ def main() -> None:
     from d2a_bench.conditioning.case import Case
     from d2a_bench.evaluation.report import TABLE_HEADER, table_row
     from d2a_bench.evaluation.runner import evaluate
-    from d2a_bench.generator.checkpoint import load_generator
+    from d2a_bench.generator.factory import load_generator
     from d2a_bench.methods.base import Video, VideoGenerator
     from d2a_bench.methods.registry import register_method
 

@@ -40,7 +40,7 @@ def main() -> None:
     import d2a_bench
     from d2a_bench.conditioning.case import case_from_episode
     from d2a_bench.experts import PickPlaceExpert
-    from d2a_bench.generator.checkpoint import load_generator
+    from d2a_bench.generator.factory import load_generator
     from d2a_bench.generator.validation import sample_strip
     from d2a_bench.metrics.scores import trajectory_l1_px
     from d2a_bench.metrics.tracker import track_object

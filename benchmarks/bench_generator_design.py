@@ -48,7 +48,7 @@ def _configs(name: str, val_cases: int) -> tuple[Any, Any]:
 
 def _cpu_per_step(cfg: Any, train: Any, data: Path, autoencoder: Path, work: Path) -> float:
     """Process CPU seconds a step, from a short run of the design (its first steps are dropped)."""
-    from d2a_bench.generator.training import train_generator
+    from d2a_bench.generator.factory import train_generator
 
     path = work / "calibrate.pt"
     path.unlink(missing_ok=True)
@@ -76,7 +76,7 @@ def main() -> None:
     parser.add_argument("--out", default="runs/design")
     args = parser.parse_args()
 
-    from d2a_bench.generator.training import train_generator
+    from d2a_bench.generator.factory import train_generator
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -1,6 +1,6 @@
 """The paper config's costs: a tiny random CogVideoX on this CPU, and the real size from its config.
 
-For the tiny random model (``d2a_bench.generator.random_cogvideox``, saved as a pretrained folder
+For the tiny random model (``d2a_bench.generator.cogvideox.random_cogvideox``, saved as a pretrained folder
 and read back by the real loading code), one ``train-generator --config paper`` step on
 D2A-PickPlace-v0's 49 frames of 128x128, each setting in a fresh process: the folder's load time,
 the step's wall and CPU time, and the process's peak memory (at this size dominated by the
@@ -27,8 +27,8 @@ def one_step(folder: Path, data: Path, out: Path, gradient_checkpointing: bool, 
     """Runs in its own process: one training step; prints its figures as JSON."""
     from dataclasses import replace
 
+    from d2a_bench.generator.cogvideox.training_cogvideox import train_cogvideox
     from d2a_bench.generator.configuration_generator import CogVideoXConfig, paper_train_config, preset
-    from d2a_bench.generator.training_cogvideox import train_cogvideox
 
     cfg = preset("paper", pretrained=str(folder))
     cog = CogVideoXConfig(str(folder), 128, lora_rank, gradient_checkpointing)  # bfloat16 weights
@@ -60,8 +60,11 @@ def main() -> None:
         return
 
     from d2a_bench.cli import main as cli
-    from d2a_bench.generator.modeling_cogvideox import COGVIDEOX_FUN_5B_TRANSFORMER, transformer_parameters
-    from d2a_bench.generator.random_cogvideox import save_tiny_cogvideox
+    from d2a_bench.generator.cogvideox.modeling_cogvideox import (
+        COGVIDEOX_FUN_5B_TRANSFORMER,
+        transformer_parameters,
+    )
+    from d2a_bench.generator.cogvideox.random_cogvideox import save_tiny_cogvideox
 
     work = Path(args.work or tempfile.mkdtemp(prefix="d2a_paper_"))
     folder = save_tiny_cogvideox(work / "cogvideox")

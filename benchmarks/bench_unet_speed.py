@@ -28,7 +28,7 @@ def main() -> None:
     import torch
 
     from d2a_bench.generator.configuration_generator import GeneratorConfig, GeneratorTrainConfig
-    from d2a_bench.generator.modeling_unet import Draw2ActUNet
+    from d2a_bench.generator.unet.modeling_unet import Draw2ActUNet
     from d2a_bench.precision import native_bfloat16, resolve_precision
 
     torch.set_num_threads(args.threads)

@@ -133,33 +133,17 @@ def _train_generator(args: argparse.Namespace) -> int:
         object_encoder=args.object_encoder,
         **{k: v for k, v in asked if v is not None},
     )
-    if config.cogvideox is not None:
-        from d2a_bench.generator.training_cogvideox import train_cogvideox
+    from d2a_bench.generator.factory import train_generator
 
-        if args.autoencoder_from:
-            raise InvalidArgumentError(
-                "--config paper uses its pretrained folder's VAE, not --autoencoder-from"
-            )
-        state = train_cogvideox(
-            Path(args.data),
-            Path(args.out),
-            config,
-            train,
-            val_dir=Path(args.val) if args.val else None,
-            device=args.device,
-        )
-    else:
-        from d2a_bench.generator.training import train_generator
-
-        state = train_generator(
-            Path(args.data),
-            Path(args.out),
-            config,
-            train,
-            val_dir=Path(args.val) if args.val else None,
-            autoencoder_from=Path(args.autoencoder_from) if args.autoencoder_from else None,
-            device=args.device,
-        )
+    state = train_generator(
+        Path(args.data),
+        Path(args.out),
+        config,
+        train,
+        val_dir=Path(args.val) if args.val else None,
+        autoencoder_from=Path(args.autoencoder_from) if args.autoencoder_from else None,
+        device=args.device,
+    )
     from d2a_bench.distributed import launched_rank
 
     if launched_rank() != 0:
@@ -427,7 +411,7 @@ def _parser_train_policy(sub: Subcommands) -> None:
 
 def _parser_train_generator(sub: Subcommands) -> None:
     """Adds ``d2a-bench train-generator`` and its arguments."""
-    from d2a_bench.generator.configuration_generator import VARIANTS
+    from d2a_bench.generator.variants import VARIANTS
     from d2a_bench.precision import DTYPES
 
     p = sub.add_parser("train-generator", help="train the Draw2Act generator (resumes an unfinished --out)")

@@ -1,18 +1,22 @@
-"""What every training loop here does alike: the learning-rate schedule, one optimizer step, the
-smoothed loss it shows, and the clocks its checkpoints carry across resumes.
+"""What every training loop here does alike: the skeleton of a resumable run (:func:`run_steps`),
+the learning-rate schedule, one optimizer step, the smoothed loss it shows, and the clocks its
+checkpoints carry across resumes.
 
-The loops (policy, autoencoder, tiny generator, paper generator) differ in their data, losses and
-checkpoints, not in these; keeping them in one place keeps their numerics alike.
+The loops (the frame autoencoder, the policy, the tiny generator, the paper generator) differ in
+their data, losses, validation and checkpoint contents, which each supplies to :func:`run_steps`;
+the step counting, the log, the progress bar, the validation and checkpoint cadence and "extend a
+finished run" are here, once, so that they behave alike.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import torch
+from tqdm import tqdm
 
 
 def cosine_lr(step: int, total: int, base: float, warmup: int) -> float:
@@ -59,3 +63,75 @@ class Clocks:
         """Writes the run's totals so far into ``state`` (before it is checkpointed)."""
         state["wall_s"] = time.monotonic() - self._wall0
         state["cpu_s"] = self.cpu_s()
+
+
+def run_steps(
+    state: dict[str, Any],
+    steps: int,
+    step: Callable[[], float],
+    checkpoint: Callable[[], None],
+    *,
+    desc: str,
+    checkpoint_every: int,
+    progress: bool = True,
+    validate: Callable[[int], dict[str, float]] | None = None,
+    val_every: int = 0,
+    name: str = "loss",
+    keep: float = 0.98,
+    extra: Callable[[], dict[str, Any]] | None = None,
+    completes_run: bool = True,
+) -> float | None:
+    """Runs ``step`` until ``state["step"]`` reaches ``steps``; what every loop here shares.
+
+    Args:
+        state: The run's resumable state (``step``, ``log``, ``wall_s``, ``cpu_s``, ``complete``),
+            updated in place and written by ``checkpoint``.
+        step: One optimizer step; returns the value the bar and the log show (already averaged
+            over the processes under DDP).
+        checkpoint: Writes the checkpoint (a no-op off rank 0 under DDP).
+        checkpoint_every: Steps between checkpoints (and the last step); each is also a log line.
+        validate: Figures on held-out data after step ``n`` (None: no validation, e.g. off
+            rank 0); called every ``val_every`` steps and at the last, its figures join the log
+            line of that step and are printed.
+        name: What the shown value is called (``loss``, ``l1``).
+        keep: The shown value's moving-average weight (0: the step's own value).
+        extra: Fields added to every log line (e.g. the stage, a figure of the last batch).
+        completes_run: Whether reaching ``steps`` finishes the run (``state["complete"]``); not
+            for the first stage of a two-stage run.
+
+    Returns:
+        The shown value after the last step (None when no step ran).
+    """
+    if completes_run and state.get("complete") and state["step"] < steps:
+        state["complete"] = False  # asked for more steps: extend the finished run
+    clocks = Clocks(state)
+    bar = tqdm(total=steps, initial=state["step"], desc=desc, disable=not progress)
+    running: float | None = None
+    final_written = False
+    while state["step"] < steps:
+        running = smoothed(running, step(), keep)
+        state["step"] += 1
+        n = state["step"]
+        bar.update()
+        bar.set_postfix({name: f"{running:.4f}"})
+        last = n >= steps
+        entry: dict[str, Any] = {"step": n, name: running}
+        if validate is not None and (last or (val_every and n % val_every == 0)):
+            figures = validate(n)
+            entry |= figures
+            bar.write(f"step {n}: " + ", ".join(f"{k} {v:.4f}" for k, v in figures.items()))
+        if len(entry) > 2 or n % checkpoint_every == 0 or last:
+            state["log"].append({**entry, "cpu_s": clocks.cpu_s(), **(extra() if extra else {})})
+        if n % checkpoint_every == 0 or last:
+            clocks.stamp(state)
+            if completes_run:
+                state["complete"] = last
+            checkpoint()
+            final_written = last
+    bar.close()
+    if not final_written and not (completes_run and state.get("complete")):
+        clocks.stamp(state)  # no step ran (resumed at its end): the run is closed
+        if completes_run:
+            state["complete"] = True
+        checkpoint()
+    return running

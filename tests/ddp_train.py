@@ -73,7 +73,7 @@ if __name__ == "__main__":
     if what == "generator":
         from test_generator import DDP_TRAIN, small_config
 
-        from d2a_bench.generator.training import train_generator
+        from d2a_bench.generator.factory import train_generator
 
         train_generator(data, out, small_config(), DDP_TRAIN, progress=False, device="cpu")
     elif what == "policy":

@@ -42,8 +42,8 @@ def test_plain_checkpoints_round_trip(tmp_path: Path):
 
 def test_a_code_payload_is_refused_by_every_loader(hostile):
     """load_checkpoint, the policy, the generator and the autoencoder loaders refuse it; no code runs."""
-    from d2a_bench.generator.autoencoder_training import load_autoencoder
-    from d2a_bench.generator.checkpoint import load_generator
+    from d2a_bench.generator.checkpoint import load_autoencoder
+    from d2a_bench.generator.factory import load_generator
     from d2a_bench.policy.inference import load_policy
 
     path, marker = hostile

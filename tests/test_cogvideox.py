@@ -18,17 +18,13 @@ pytest.importorskip("transformers")
 from d2a_bench.cli import main
 from d2a_bench.conditioning.case import case_from_episode
 from d2a_bench.dataset.reader import iter_episodes
-from d2a_bench.generator.checkpoint import load_generator
-from d2a_bench.generator.conditioning import case_conditions
-from d2a_bench.generator.configuration_generator import CogVideoXConfig, preset
-from d2a_bench.generator.interface import GeneratorPipeline
-from d2a_bench.generator.modeling_cogvideox import (
+from d2a_bench.generator.cogvideox.modeling_cogvideox import (
     COGVIDEOX_FUN_5B_TRANSFORMER,
     Draw2ActCogVideoX,
     rotary_embedding,
     transformer_parameters,
 )
-from d2a_bench.generator.pipeline_cogvideox import (
+from d2a_bench.generator.cogvideox.pipeline_cogvideox import (
     PARTS,
     WEIGHTS_ENV,
     CogVideoXDraw2ActPipeline,
@@ -37,7 +33,11 @@ from d2a_bench.generator.pipeline_cogvideox import (
     load_pretrained,
     pretrained_folder,
 )
-from d2a_bench.generator.random_cogvideox import TINY_TRANSFORMER, save_tiny_cogvideox
+from d2a_bench.generator.cogvideox.random_cogvideox import TINY_TRANSFORMER, save_tiny_cogvideox
+from d2a_bench.generator.conditioning import case_conditions
+from d2a_bench.generator.configuration_generator import CogVideoXConfig, preset
+from d2a_bench.generator.factory import load_generator
+from d2a_bench.generator.interface import GeneratorPipeline
 
 
 @pytest.fixture(scope="module")

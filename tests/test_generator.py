@@ -14,10 +14,9 @@ from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.conditioning.case import case_from_episode
 from d2a_bench.dataset.reader import iter_episodes
 from d2a_bench.errors import D2AError, InvalidArgumentError
-from d2a_bench.generator.checkpoint import GeneratorCheckpointError, export_release, load_generator
-from d2a_bench.generator.conditioning import case_conditions, strip_coordinates
+from d2a_bench.generator.checkpoint import GeneratorCheckpointError, export_release
+from d2a_bench.generator.conditioning import case_conditions
 from d2a_bench.generator.configuration_generator import (
-    VARIANTS,
     GeneratorConfig,
     GeneratorTrainConfig,
     UNetConfig,
@@ -26,13 +25,14 @@ from d2a_bench.generator.configuration_generator import (
     training_preset,
 )
 from d2a_bench.generator.data import load_videos
+from d2a_bench.generator.factory import load_generator, train_generator
 from d2a_bench.generator.interface import GeneratorPipeline
 from d2a_bench.generator.layers import FusionBlock
-from d2a_bench.generator.modeling_unet import Draw2ActUNet, ObjectFusion
-from d2a_bench.generator.pipeline import Draw2ActPipeline, build_denoiser
 from d2a_bench.generator.text_encoder import OfflineTextEncoder, get_text_encoder
-from d2a_bench.generator.training import train_generator
+from d2a_bench.generator.unet.modeling_unet import Draw2ActUNet, ObjectFusion
+from d2a_bench.generator.unet.pipeline_unet import Draw2ActPipeline, build_denoiser
 from d2a_bench.generator.validation import validate
+from d2a_bench.generator.variants import VARIANTS, strip_coordinates
 from d2a_bench.methods.registry import make_method
 
 SMALL_AE = AutoencoderConfig(latent_channels=4, widths=(8, 8, 8))
@@ -362,7 +362,7 @@ def test_torchrun_data_parallel_steps_are_the_single_process_steps(small_dataset
 
 def test_autoencoder_from_reads_generator_checkpoints_and_checks_the_shape(trained, tmp_path):
     """--autoencoder-from takes a generator checkpoint (training or release); another shape is refused."""
-    from d2a_bench.generator.autoencoder_training import load_autoencoder
+    from d2a_bench.generator.checkpoint import load_autoencoder
 
     out, _ = trained
     for path in (out, export_release(out, tmp_path / "release.pt")):

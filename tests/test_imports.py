@@ -85,3 +85,47 @@ def test_the_checker_sees_a_cycle():
     assert _cycle({"a": {"b"}, "b": {"a"}}) is not None
     tree = ast.parse("from d2a_bench.x import y\nif TYPE_CHECKING:\n    from d2a_bench.z import w\n")
     assert _runtime_imports(tree) == ["d2a_bench.x", "d2a_bench.x.y"]
+
+
+FAMILIES = ("d2a_bench.generator.unet", "d2a_bench.generator.cogvideox")
+"""The generator's backbones, one sub-package each."""
+
+
+def _family(module: str) -> str | None:
+    return next((f for f in FAMILIES if module == f or module.startswith(f + ".")), None)
+
+
+def _family_violations(graph: dict[str, set[str]]) -> list[str]:
+    """Imports that break the generator's rule: a backbone's code is imported only by the factory
+    (``generator.factory``) and its own sub-package; its configuration (plain data) also by
+    ``generator.configuration_generator``, which composes both; one backbone never imports the other."""
+    found = []
+    for module, targets in graph.items():
+        for target in targets:
+            family = _family(target)
+            if family is None or family == _family(module) or module == "d2a_bench.generator.factory":
+                continue
+            composes = module == "d2a_bench.generator.configuration_generator" and _family(module) is None
+            if composes and target.rsplit(".", 1)[-1].startswith("configuration_"):
+                continue
+            found.append(f"{module} -> {target}")
+    return found
+
+
+def test_the_generator_backbones_meet_only_in_the_factory():
+    """Shared generator code, the methods and the CLI import no backbone's code: they go through the
+    factory, typed on the pipeline protocol."""
+    assert _family_violations(_module_graph()) == []
+
+
+def test_the_family_check_sees_a_crossing():
+    crossing = {"d2a_bench.generator.validation": {"d2a_bench.generator.unet.pipeline_unet"}}
+    assert _family_violations(crossing) == [
+        "d2a_bench.generator.validation -> d2a_bench.generator.unet.pipeline_unet"
+    ]
+    allowed = {
+        "d2a_bench.generator.factory": {"d2a_bench.generator.cogvideox.training_cogvideox"},
+        "d2a_bench.generator.configuration_generator": {"d2a_bench.generator.unet.configuration_unet"},
+        "d2a_bench.generator.unet.training_unet": {"d2a_bench.generator.unet.pipeline_unet"},
+    }
+    assert _family_violations(allowed) == []

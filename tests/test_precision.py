@@ -14,9 +14,8 @@ from d2a_bench import precision
 from d2a_bench.conditioning.case import case_from_episode
 from d2a_bench.dataset.reader import iter_episodes
 from d2a_bench.errors import InvalidArgumentError
-from d2a_bench.generator.checkpoint import load_generator
 from d2a_bench.generator.configuration_generator import GeneratorTrainConfig
-from d2a_bench.generator.training import train_generator
+from d2a_bench.generator.factory import load_generator, train_generator
 from d2a_bench.precision import DTYPES, cpu_capability, resolve_precision
 
 TRAIN = GeneratorTrainConfig(ae_steps=2, ae_batch=4, steps=1, batch=2, checkpoint_every=1, threads=1)

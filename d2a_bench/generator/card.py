@@ -6,7 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from d2a_bench.generator.checkpoint import read_checkpoint
-from d2a_bench.generator.configuration_generator import get_variant
+from d2a_bench.generator.variants import get_variant
 from d2a_bench.policy.card import seed_ranges
 from d2a_bench.precision import describe_sittings
 

@@ -1,18 +1,21 @@
-"""Generator checkpoints: what a training run writes, and loading one into a pipeline."""
+"""Generator checkpoints, whichever backbone wrote them: the format, reading, resuming, release copies.
+
+Loading one into a pipeline is ``generator.factory.load_generator`` (the one module that knows
+both backbones); each backbone's ``pipeline_*`` module builds its own from a checkpoint read here.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-import torch
-
+from d2a_bench.autoencoder.configuration_autoencoder import AutoencoderConfig
 from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
+from d2a_bench.autoencoder.training_autoencoder import AUTOENCODER_SCHEMA, autoencoder_from_weights
 from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
 from d2a_bench.errors import CheckpointError, InvalidArgumentError
 from d2a_bench.generator.configuration_generator import GeneratorConfig
-from d2a_bench.generator.interface import GeneratorPipeline
-from d2a_bench.generator.pipeline import Draw2ActPipeline, build_denoiser
+from d2a_bench.generator.variants import VARIANTS
 
 GENERATOR_SCHEMA = "d2a-bench/generator/1"
 SHIPPED_DIR = Path(__file__).resolve().parent / "checkpoints"
@@ -24,10 +27,19 @@ class GeneratorCheckpointError(CheckpointError):
 
 
 def resolve_generator(name_or_path: str | Path) -> Path:
-    """A variant name names a shipped checkpoint; anything else is a path."""
+    """A variant name names a shipped checkpoint; anything else is a path.
+
+    Raises:
+        GeneratorCheckpointError: for a variant name without a shipped checkpoint.
+    """
     shipped = SHIPPED_DIR / f"{name_or_path}.pt"
     if "/" not in str(name_or_path) and shipped.is_file():
         return shipped
+    if str(name_or_path) in VARIANTS:
+        raise GeneratorCheckpointError(
+            f"no shipped checkpoint for the '{name_or_path}' variant ({shipped}); train one with "
+            f"d2a-bench train-generator --variant {name_or_path} and pass --method-option checkpoint=PATH"
+        )
     return Path(name_or_path)
 
 
@@ -52,75 +64,6 @@ def read_checkpoint(path: Path) -> dict[str, Any]:
             f"{path} is not a d2a-bench generator checkpoint of schema {GENERATOR_SCHEMA}"
         )
     return ckpt
-
-
-def load_generator(
-    name_or_path: str | Path, threads: int | None = None, dtype: str = "auto"
-) -> GeneratorPipeline:
-    """A trained generator, by shipped variant name (``full``, ...) or checkpoint path: a
-    ``Draw2ActPipeline`` (tiny config) or a ``CogVideoXDraw2ActPipeline`` (paper config).
-
-    ``dtype``: what its denoiser computes in (``d2a_bench.precision.DTYPES``; ``auto`` takes
-    bfloat16 only where the device has it natively), whatever the checkpoint was trained in."""
-    from d2a_bench.precision import check_dtype
-
-    check_dtype(dtype)
-    from d2a_bench.generator.configuration_generator import VARIANTS
-
-    path = resolve_generator(name_or_path)
-    if str(name_or_path) in VARIANTS and not path.is_file():
-        raise GeneratorCheckpointError(
-            f"no shipped checkpoint for the '{name_or_path}' variant ({SHIPPED_DIR / f'{name_or_path}.pt'}); "
-            f"train one with d2a-bench train-generator --variant {name_or_path} and pass "
-            "--method-option checkpoint=PATH"
-        )
-    ckpt = read_checkpoint(path)
-    if threads:
-        torch.set_num_threads(threads)
-    try:
-        cfg = GeneratorConfig.from_dict(ckpt["generator_config"])
-    except InvalidArgumentError as exc:
-        raise GeneratorCheckpointError(f"{path}: {exc}") from None
-    if cfg.backbone == "cogvideox":
-        return load_cogvideox_generator(path, ckpt, cfg, dtype)
-    text = Draw2ActPipeline.text_encoder(cfg)
-    model = build_denoiser(cfg, text.dim)
-    model.load_state_dict({k: v.float() for k, v in ckpt["model"].items()})
-    ae = FrameAutoencoder(cfg.autoencoder)
-    ae.load_state_dict({k: v.float() for k, v in ckpt["autoencoder"].items()})
-    return Draw2ActPipeline(cfg, ae, model, text, dtype)
-
-
-def load_cogvideox_generator(
-    path: Path, ckpt: dict[str, Any], cfg: GeneratorConfig, dtype: str = "auto"
-) -> GeneratorPipeline:
-    """A paper-config checkpoint on top of its pretrained folder: the folder it was trained on when
-    it is still there, else ``$D2A_COGVIDEOX_WEIGHTS``; the transformer's config must match."""
-    import os
-
-    from d2a_bench.generator.modeling_cogvideox import load_trained, transformer_config
-    from d2a_bench.generator.pipeline_cogvideox import (
-        WEIGHTS_ENV,
-        CogVideoXDraw2ActPipeline,
-        build_model,
-        load_pretrained,
-    )
-
-    recorded = ckpt.get("pretrained", {})
-    folder = recorded.get("folder", "")
-    if not folder or not Path(folder).is_dir():
-        folder = os.environ.get(WEIGHTS_ENV, "") or folder
-    assert cfg.cogvideox is not None
-    parts = load_pretrained(folder, dtype=cfg.cogvideox.dtype)
-    config = recorded.get("transformer_config")
-    if config is not None and transformer_config(parts.transformer) != config:
-        raise GeneratorCheckpointError(
-            f"{path} was trained on another transformer than {parts.folder}/transformer (its config differs)"
-        )
-    model = build_model(cfg, parts).to(cfg.cogvideox.dtype)
-    load_trained(model, ckpt["model"])
-    model.eval()
-    return CogVideoXDraw2ActPipeline(cfg, parts, model, dtype)
 
 
 def export_release(checkpoint: Path, release: Path) -> Path:
@@ -160,3 +103,26 @@ def read_resumable(out: Path, cfg: GeneratorConfig) -> dict[str, Any] | None:
             f"{out} is a release checkpoint (no optimizer state) and cannot be resumed"
         )
     return ckpt
+
+
+def load_autoencoder(
+    path: Path, expected: AutoencoderConfig | None = None
+) -> tuple[FrameAutoencoder, dict[str, Any]]:
+    """A trained frame autoencoder and its training state, from a stand-alone autoencoder checkpoint
+    (stage 1 of ``train-generator``) or a generator checkpoint (training or release).
+
+    Args:
+        expected: When given, a checkpoint whose autoencoder has another shape is refused.
+    """
+    if not path.is_file():
+        raise InvalidArgumentError(f"no autoencoder checkpoint at {path}")
+    ckpt = load_checkpoint(path)
+    schema = ckpt.get("schema")
+    if schema == AUTOENCODER_SCHEMA:
+        cfg, weights, state = ckpt["autoencoder_config"], ckpt["model"], ckpt["state"]
+    elif schema == GENERATOR_SCHEMA:
+        cfg, weights = ckpt["generator_config"]["autoencoder"], ckpt["autoencoder"]
+        state = ckpt["state"].get("autoencoder", {})
+    else:
+        raise InvalidArgumentError(f"{path} is neither a generator nor a generator-autoencoder checkpoint")
+    return autoencoder_from_weights(cfg, weights, expected, path), dict(state)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -11,17 +10,6 @@ from numpy.typing import NDArray
 from d2a_bench.conditioning.case import Case
 from d2a_bench.conditioning.object_features import ObjectEncoder, get_encoder, propagate_features
 from d2a_bench.generator.configuration_generator import GeneratorConfig
-
-_POINT = re.compile(r" (at|to) (blue|red|green) point \(\d+, \d+\)")
-
-
-def strip_coordinates(prompt: str) -> str:
-    """The prompt without its pixel coordinates (for the variants that see no point information).
-
-    "The robotic arm at blue point (64, 20) moves to the red cube at red point (40, 90), ..."
-    becomes "The robotic arm moves to the red cube, ...".
-    """
-    return _POINT.sub(lambda m: "" if m.group(1) == "at" else " to its destination", prompt)
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,13 +37,13 @@ def object_encoder(config: GeneratorConfig) -> ObjectEncoder:
 def case_conditions(case: Case, config: GeneratorConfig, encoder: ObjectEncoder | None = None) -> Conditions:
     """The conditions of ``case`` for the variant of ``config``."""
     spec = config.spec
-    prompt = case.prompt if spec.coordinates_in_prompt else strip_coordinates(case.prompt)
+    prompt = spec.prompt(case)
     features = None
     if spec.object_features:
         size = config.object_grid
         # The U-Net generates frames 1 .. N-1, so its features cover those frames only; CogVideoX's
         # latent frames start with frame 0's (latent k ends at frame 4k: the k-th of 0, 4, 8 ...).
-        traj = case.trajectory if config.cogvideox is not None else case.trajectory[1:]
+        traj = case.trajectory[config.first_object_frame :]
         features = propagate_features(
             case.first_rgb,
             case.mask,
@@ -66,4 +54,4 @@ def case_conditions(case: Case, config: GeneratorConfig, encoder: ObjectEncoder 
         )
     near, far = config.depth_near_m, config.depth_far_m
     first_depth = np.clip((case.first_depth_m - near) / (far - near), 0.0, 1.0).astype(np.float32)
-    return Conditions(case.references[spec.reference], prompt, features, case.first_rgb, first_depth)
+    return Conditions(spec.reference_image(case), prompt, features, case.first_rgb, first_depth)

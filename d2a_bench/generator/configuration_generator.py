@@ -3,119 +3,50 @@
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass, field, fields, replace
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 from d2a_bench.autoencoder.configuration_autoencoder import AutoencoderConfig
 from d2a_bench.errors import InvalidArgumentError
-
-
-@dataclass(frozen=True)
-class Variant:
-    """Which conditions one ablation of the paper's Tables 2-3 gives the denoiser."""
-
-    reference: str
-    """Key of ``Case.references``: the image encoded as the reference-frame latent."""
-    depth: bool
-    """Co-generate the depth video (the "multimodal" rows)."""
-    object_features: bool
-    """Fuse the object features propagated along the trajectory into every block."""
-    coordinates_in_prompt: bool
-    """Keep the prompt's pixel coordinates (the first-frame rows see no point information)."""
-    label: str
-
-
-VARIANTS: dict[str, Variant] = {
-    "first-frame": Variant("first_frame", False, False, False, "first frame RGB (I2V)"),
-    "first-frame-depth": Variant("first_frame", True, False, False, "first frame, RGB + depth"),
-    "point": Variant("point_frame", True, False, True, "point image"),
-    "trajectory-2d": Variant("trajectory_2d", True, False, True, "2-D trajectory image"),
-    "trajectory-3d": Variant("trajectory_3d", True, False, True, "3-D trajectory image"),
-    "full": Variant("trajectory_3d", True, True, True, "3-D trajectory + object features (full)"),
-}
-"""The ablations, weakest conditioning first; ``full`` is Draw2Act."""
-
-
-def get_variant(name: str) -> Variant:
-    if name not in VARIANTS:
-        raise InvalidArgumentError(f"unknown generator variant {name!r}; choose one of {', '.join(VARIANTS)}")
-    return VARIANTS[name]
-
+from d2a_bench.generator.cogvideox.configuration_cogvideox import CogVideoXConfig
+from d2a_bench.generator.unet.configuration_unet import UNetConfig
+from d2a_bench.generator.variants import Variant, get_variant
 
 BACKBONES = ("unet", "cogvideox")
-"""``unet``: the tiny config's video U-Net (``modeling_unet``), trained from scratch;
+"""``unet``: the tiny config's video U-Net (``generator.unet``), trained from scratch;
 ``cogvideox``: the paper config, diffusers' pretrained CogVideoX with the paper's changes
-(``modeling_cogvideox``)."""
+(``generator.cogvideox``)."""
 
 REMOVED_BACKBONES = {"dit": "the home-made DiT of d2a-bench 0.1 (replaced by the pretrained CogVideoX)"}
 """Backbones older checkpoints may name, and why they no longer load."""
 
 
-@dataclass(frozen=True)
-class CogVideoXConfig:
-    """The ``paper`` config's backbone: a pretrained CogVideoX(-Fun) folder and how to fine-tune it."""
+class Backbone(Protocol):
+    """What the shared code asks of a backbone's settings (``UNetConfig``, ``CogVideoXConfig``):
+    each answers for its own family, so :class:`GeneratorConfig` does not branch on which it holds."""
 
-    pretrained: str = ""
-    """The diffusers folder (``transformer/``, ``vae/``, ``text_encoder/``, ``tokenizer/``,
-    ``scheduler/``); empty: ``$D2A_COGVIDEOX_WEIGHTS``. Recorded in checkpoints, which hold only
-    the trained parameters on top of it."""
-    image_size: int = 320
-    """Square frames (the paper: 320x320); a multiple of the VAE's 8 x the patch size 2."""
-    lora_rank: int = 0
-    """0: fine-tune the whole transformer (the paper); > 0: LoRA adapters of this rank on its
-    attention projections (``peft``), the rest frozen, for a single GPU."""
-    gradient_checkpointing: bool = True
-    weights_dtype: str = "bfloat16"
-    """The transformer's weights (and with them gradients and AdamW state) in ``bfloat16`` or
-    ``float32``. Per parameter that is 8 or 16 bytes: for the 6.0 B parameters of the paper
-    config 48 GB or 96 GB a GPU under data parallelism, so full fine-tuning on 80 GB GPUs needs
-    bfloat16 (``benchmarks/bench_paper_config.py``)."""
+    def check(self, config: GeneratorConfig) -> None:
+        """Raises ``InvalidArgumentError`` where ``config`` does not suit this backbone."""
+        ...
 
-    @property
-    def dtype(self) -> Any:
-        import torch
+    def frame_size(self, config: GeneratorConfig) -> int: ...
 
-        if self.weights_dtype not in ("bfloat16", "float32"):
-            raise InvalidArgumentError("weights_dtype is bfloat16 or float32")
-        return torch.bfloat16 if self.weights_dtype == "bfloat16" else torch.float32
+    def object_grid(self, config: GeneratorConfig) -> int: ...
 
-    @staticmethod
-    def from_dict(data: dict[str, Any]) -> CogVideoXConfig:
-        return CogVideoXConfig(**data)
+    def object_frames(self, frames: int) -> int: ...
 
+    def first_object_frame(self) -> int: ...
 
-@dataclass(frozen=True)
-class UNetConfig:
-    """The video U-Net of the ``tiny`` config (see ``modeling_unet``)."""
-
-    widths: tuple[int, ...] = (64, 128, 192)
-    """Channels at each resolution: the latent's (32x32), then halved each level."""
-    blocks: int = 2
-    """Residual blocks per level."""
-    temporal_levels: tuple[int, ...] = (1, 2)
-    """Levels (0 = full resolution) with temporal attention across frames."""
-    attention_levels: tuple[int, ...] = (2,)
-    """Levels with spatial self-attention and cross-attention to the prompt."""
-    heads: int = 4
-    temporal_reach: int = 4
-    """Temporal attention is local: a frame sees the frames at most this many frames away, and
-    the reference frame (so a training window and a whole video see the same neighbourhoods)."""
-    train_window: int = 12
-    """Consecutive frames a training sample holds (besides the reference frame)."""
-    groups: int = 8
-    """GroupNorm groups."""
-    modalities_along_time: bool = False
-    """The paper's layout: RGB and depth frames one after the other along time (twice the frames a
-    pass). By default they are stacked as channels of one frame (see ``modeling_unet``)."""
-
-    @staticmethod
-    def from_dict(data: dict[str, Any]) -> UNetConfig:
-        tuples = ("widths", "temporal_levels", "attention_levels")
-        return UNetConfig(**{k: tuple(v) if k in tuples else v for k, v in data.items()})  # type: ignore[arg-type]
+    def window(self, frames: int) -> int: ...
 
 
 @dataclass(frozen=True)
 class GeneratorConfig:
-    """The denoiser (a video U-Net or a DiT) and what it is conditioned on."""
+    """The denoiser (a video U-Net or a pretrained CogVideoX) and what it is conditioned on.
+
+    The one place that composes both backbones' settings (plain data, see
+    ``unet.configuration_unet`` and ``cogvideox.configuration_cogvideox``), so that a checkpoint's
+    config reads back without importing either family's code; what differs between them is asked
+    of :attr:`backbone_config`."""
 
     variant: str = "full"
     backbone: str = "unet"
@@ -165,21 +96,9 @@ class GeneratorConfig:
             raise InvalidArgumentError(
                 f"unknown backbone {self.backbone!r}; choose one of {', '.join(BACKBONES)}"
             )
-        if self.backbone == "cogvideox":
-            if self.cogvideox is None:
-                raise InvalidArgumentError("the cogvideox backbone needs its CogVideoXConfig")
-            if (self.frames - 1) % 4:
-                raise InvalidArgumentError("CogVideoX's VAE needs 4k + 1 frames (49, 69, ...)")
-            if self.cogvideox.image_size % 16:
-                raise InvalidArgumentError("CogVideoX's image size must be a multiple of 16")
-        else:
-            levels = len(self.unet.widths)
-            if self.autoencoder.latent_size % 2 ** (levels - 1):
-                raise InvalidArgumentError(f"the latent size must halve {levels - 1} times for the U-Net")
-            if any(not 0 <= lv < levels for lv in (*self.unet.temporal_levels, *self.unet.attention_levels)):
-                raise InvalidArgumentError(f"U-Net attention levels must lie in 0 .. {levels - 1}")
-            if not 1 <= self.unet.train_window <= self.frames - 1:
-                raise InvalidArgumentError(f"the U-Net's train_window must be in 1 .. {self.frames - 1}")
+        if self.backbone == "cogvideox" and self.cogvideox is None:
+            raise InvalidArgumentError("the cogvideox backbone needs its CogVideoXConfig")
+        self.backbone_config.check(self)
         if self.sample_steps < 1:
             raise InvalidArgumentError("sample_steps must be at least 1")
         if not 0.0 <= self.noise_sharing < 1.0:
@@ -190,27 +109,38 @@ class GeneratorConfig:
         return get_variant(self.variant)
 
     @property
+    def backbone_config(self) -> Backbone:
+        """The settings of the backbone this config trains (:data:`BACKBONES`)."""
+        if self.backbone == "cogvideox":
+            assert self.cogvideox is not None
+            return self.cogvideox
+        return self.unet
+
+    @property
     def image_size(self) -> int:
         """Side of the square frames the generator makes."""
-        return self.cogvideox.image_size if self.cogvideox is not None else self.autoencoder.image_size
+        return self.backbone_config.frame_size(self)
 
     @property
     def object_grid(self) -> int:
         """Side of the latent grid the object features are placed on."""
-        if self.cogvideox is not None:
-            return self.cogvideox.image_size // 8  # CogVideoX's VAE: 8x spatial compression
-        return self.autoencoder.latent_size
+        return self.backbone_config.object_grid(self)
 
     @property
     def object_frames(self) -> int:
         """Time steps of the object features: one a generated frame (U-Net), or one a CogVideoX
         latent frame, frame 0's included (latent k ends at frame 4k)."""
-        return self.frames - 1 if self.cogvideox is None else (self.frames - 1) // 4 + 1
+        return self.backbone_config.object_frames(self.frames)
+
+    @property
+    def first_object_frame(self) -> int:
+        """The trajectory point the object features start at (1: the U-Net generates frames 1 ..)."""
+        return self.backbone_config.first_object_frame()
 
     @property
     def train_window(self) -> int:
         """Generated frames in one training sample: a window (U-Net) or the whole video."""
-        return self.unet.train_window if self.backbone == "unet" else self.frames - 1
+        return self.backbone_config.window(self.frames)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -275,7 +205,7 @@ class GeneratorTrainConfig:
     weight_decay: float = 0.01
     warmup_steps: int = 200
     min_snr_gamma: float = 5.0
-    """Min-SNR weighting of the x0 loss (see ``training``)."""
+    """Min-SNR weighting of the x0 loss (see ``unet.training_unet``)."""
     timestep_bias: float = 1.0
     """Timesteps are drawn with density proportional to ``t ** timestep_bias`` (0: uniform); high
     noise is where a few-step sampler decides the motion, and where x0 prediction is a regression."""

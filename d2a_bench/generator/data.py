@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import torch
 from numpy.typing import NDArray
 
 from d2a_bench.camera import relative_depth
@@ -71,3 +72,18 @@ def dilate(mask: NDArray[np.bool_], pixels: int) -> NDArray[np.bool_]:
         grown[..., :, :-1] |= out[..., :, 1:]
         out = grown
     return out
+
+
+def frame_batch(data: VideoSet, batch: int, rng: np.random.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+    """``batch`` random RGB frames and as many depth frames, with their object masks (dilated by
+    2 px), for the frame autoencoder (``d2a_bench.autoencoder.training_autoencoder``).
+
+    Returns:
+        frames (2B, 3, H, W) in [0, 1] (depth repeated to 3 channels), mask (2B, 1, H, W) float.
+    """
+    e = rng.integers(0, data.rgb.shape[0], batch)
+    i = rng.integers(0, data.rgb.shape[1], batch)
+    rgb = torch.from_numpy(data.rgb[e, i]).permute(0, 3, 1, 2).float() / 255.0
+    dep = torch.from_numpy(data.depth[e, i].astype(np.float32))[:, None].expand(-1, 3, -1, -1)
+    mask = torch.from_numpy(dilate(data.mask[e, i], 2)).float()[:, None]
+    return torch.cat([rgb, dep]), torch.cat([mask, mask])

@@ -1,7 +1,7 @@
 """What every generator pipeline offers, whichever backbone it samples with.
 
-Both backbones (the tiny config's video U-Net, ``pipeline.Draw2ActPipeline``, and the paper
-config's CogVideoX, ``pipeline_cogvideox.CogVideoXDraw2ActPipeline``) satisfy
+Both backbones (the tiny config's video U-Net, ``unet.pipeline_unet.Draw2ActPipeline``, and the paper
+config's CogVideoX, ``cogvideox.pipeline_cogvideox.CogVideoXDraw2ActPipeline``) satisfy
 :class:`GeneratorPipeline`; ``load_generator``, validation during training and ``--method
 ours`` are typed on it, so that neither needs to know which backbone it holds.
 """

@@ -11,6 +11,7 @@ scene) and the sampling time.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -82,3 +83,18 @@ def validate(pipe: GeneratorPipeline, val: VideoSet, folder: Path, step: int) ->
         "val_success": float(np.mean(wins)),
         "val_sample_s": float(np.mean(seconds)),
     }
+
+
+def validator(
+    pipe: GeneratorPipeline, model: torch.nn.Module, val: VideoSet, folder: Path
+) -> Callable[[int], dict[str, float]]:
+    """What a training loop validates with (``training_loop.run_steps``): :func:`validate` after
+    step ``n``, the denoiser ``model`` in eval mode meanwhile."""
+
+    def run(n: int) -> dict[str, float]:
+        model.eval()
+        figures = validate(pipe, val, folder, n)
+        model.train()
+        return figures
+
+    return run

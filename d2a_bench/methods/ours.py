@@ -33,8 +33,9 @@ class Ours(VideoGenerator):
     ) -> None:
         from dataclasses import replace
 
-        from d2a_bench.generator.checkpoint import load_generator, resolve_generator
-        from d2a_bench.generator.configuration_generator import get_variant
+        from d2a_bench.generator.checkpoint import resolve_generator
+        from d2a_bench.generator.factory import load_generator
+        from d2a_bench.generator.variants import get_variant
 
         spec = get_variant(variant)
         self.checkpoint = resolve_generator(checkpoint or variant)

@@ -1,7 +1,8 @@
 """Training the frame autoencoder and the policy, with resumable checkpoints.
 
 ``train_policy`` runs two stages: the autoencoder on single frames (RGB and
-depth alike, L1 reconstruction), then the policy on clips with the
+depth alike, L1 reconstruction; the loop is ``d2a_bench.autoencoder.training_autoencoder``'s,
+shared with the generator), then the policy on clips with the
 autoencoder frozen and the policy's copy of its encoder trained with the rest
 (L1 on the head's joint targets + BCE on the gripper command).
 A checkpoint is written every ``checkpoint_every`` steps; calling it again
@@ -22,9 +23,9 @@ from typing import Any
 import numpy as np
 import torch
 import torch.nn.functional as F
-from tqdm import tqdm
 
 from d2a_bench import distributed
+from d2a_bench.autoencoder.training_autoencoder import AutoencoderSchedule, fit_autoencoder
 from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
 from d2a_bench.config import DepthConfig
 from d2a_bench.errors import InvalidArgumentError
@@ -32,7 +33,7 @@ from d2a_bench.policy.configuration_policy import PolicyConfig, TrainConfig
 from d2a_bench.policy.data import EpisodeArrays, augment_clip, load_episodes, sample_clips
 from d2a_bench.policy.modeling_policy import GRIPPER, MultimodalPolicy
 from d2a_bench.precision import record_sitting, resolve_precision
-from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
+from d2a_bench.training_loop import cosine_lr, optimizer_step, run_steps
 
 CHECKPOINT_SCHEMA = "d2a-bench/policy/2"
 """2: the head predicts (cos 2q7, sin 2q7) for the wrist (``modeling_policy``)."""
@@ -171,7 +172,7 @@ def _train(
         state["autoencoder_from"] = str(autoencoder_from)
         model.init_encoder()
 
-    def checkpoint(complete: bool = False) -> None:
+    def checkpoint() -> None:
         if not workers.is_main:
             return
         save_checkpoint(
@@ -183,7 +184,7 @@ def _train(
                 "model": model.state_dict(),
                 "ae_optimizer": ae_opt.state_dict(),
                 "optimizer": opt.state_dict(),
-                "state": {**state, "complete": complete},
+                "state": {**state, "complete": bool(state.get("complete"))},
                 "train_seeds": list(data.seeds),
                 "val_seeds": list(val.seeds) if val else [],
             },
@@ -196,38 +197,39 @@ def _train(
     # The policy trains without autocast, on every CPU (its figures were measured so); the
     # record says so, with the CPU it ran on (d2a_bench.precision).
     record_sitting(state, resolve_precision("float32", workers.device))
-    clocks = Clocks(state)
     if state["stage"] == "autoencoder":
         model.autoencoder.requires_grad_(True)
-        ae_net = workers.wrap(model.autoencoder)
-        bar = tqdm(total=train.ae_steps, initial=state["step"], desc="autoencoder", disable=not progress)
         frames = data.rgb.shape[0] * data.rgb.shape[1]
-        while state["step"] < train.ae_steps:
+
+        def frame_batch() -> tuple[torch.Tensor, None]:
             pick = rng.integers(0, frames, train.ae_batch)[mine_ae]
             e, i = pick // data.rgb.shape[1], pick % data.rgb.shape[1]
             rgb = torch.from_numpy(data.rgb[e, i]).permute(0, 3, 1, 2).float() / 255.0
             dep = torch.from_numpy(data.depth[e, i].astype(np.float32))[:, None].expand(-1, 3, -1, -1)
-            x = torch.cat([rgb, dep]).to(workers.device)
-            loss = F.l1_loss(ae_net(x), x)
-            lr = cosine_lr(state["step"], train.ae_steps, train.ae_lr, train.warmup_steps)
-            optimizer_step(ae_opt, loss, lr)
-            state["step"] += 1
-            l1 = workers.mean(loss.detach())
-            bar.update()
-            bar.set_postfix(l1=f"{l1:.4f}")
-            if state["step"] % train.checkpoint_every == 0 or state["step"] == train.ae_steps:
-                clocks.stamp(state)
-                state["log"].append({"stage": "autoencoder", "step": state["step"], "l1": l1})
-                checkpoint()
-        bar.close()
+            return torch.cat([rgb, dep]).to(workers.device), None
+
+        schedule = AutoencoderSchedule(
+            train.ae_steps, train.ae_lr, train.warmup_steps, train.checkpoint_every
+        )
+        l1 = fit_autoencoder(
+            workers.wrap(model.autoencoder),
+            ae_opt,
+            frame_batch,
+            state,
+            schedule,
+            checkpoint,
+            progress=progress,
+            mean=workers.mean,
+            extra={"stage": "autoencoder"},
+            completes_run=False,  # the policy stage follows
+        )
         state.update(stage="policy", step=0, autoencoder_l1=l1 if train.ae_steps else None)
         model.autoencoder.requires_grad_(False)
         model.init_encoder()
 
-    bar = tqdm(total=train.steps, initial=state["step"], desc=f"policy {variant}", disable=not progress)
-    running = None
     net = workers.wrap(model)
-    while state["step"] < train.steps:
+
+    def step() -> float:
         batch = sample_clips(data, train.batch, train.clip_frames, rng)
         if train.augment:  # on the whole batch, so the generator advances alike in every process
             batch = (*augment_clip(*batch[:4], rng), batch[4])
@@ -235,24 +237,22 @@ def _train(
         loss = policy_loss(net, model, (rgb, dep, joints, grip, t0), train.gripper_weight)
         lr = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
         optimizer_step(opt, loss, lr, clip=params)
-        state["step"] += 1
-        running = smoothed(running, workers.mean(loss.detach()))
-        bar.update()
-        bar.set_postfix(loss=f"{running:.4f}")
-        last = state["step"] == train.steps
-        if val is not None and workers.is_main and (state["step"] % train.val_every == 0 or last):
-            figures = evaluate(model, val, train.val_episodes)
-            state["log"].append({"stage": "policy", "step": state["step"], "loss": running, **figures})
-            bar.write(
-                f"step {state['step']}: val joint MAE {figures['joint_mae_rad']:.4f} rad, "
-                f"gripper acc {figures['gripper_acc']:.3f}"
-            )
-        if state["step"] % train.checkpoint_every == 0 or last:
-            clocks.stamp(state)
-            checkpoint(complete=last)
-    bar.close()
-    clocks.stamp(state)
-    checkpoint(complete=True)
+        return workers.mean(loss.detach())
+
+    run_steps(
+        state,
+        train.steps,
+        step,
+        checkpoint,
+        desc=f"policy {variant}",
+        checkpoint_every=train.checkpoint_every,
+        progress=progress,
+        validate=(lambda n: evaluate(model, val, train.val_episodes))
+        if val is not None and workers.is_main
+        else None,
+        val_every=train.val_every,
+        extra=lambda: {"stage": "policy"},
+    )
     if workers.is_main:
         (out.with_suffix(".log.json")).write_text(json.dumps(state["log"], indent=1))
     workers.barrier()  # nobody leaves the group while rank 0 still validates or writes

@@ -5,7 +5,7 @@ is built with diffusers' and transformers' own classes and written with their
 ``save_pretrained``, so the real loading code reads it as it reads
 CogVideoX-Fun-5B. Its videos are noise: it has never been trained.
 
-    python -m d2a_bench.generator.random_cogvideox DIR
+    python -m d2a_bench.generator.cogvideox.random_cogvideox DIR
 """
 
 from __future__ import annotations

@@ -22,8 +22,8 @@ from d2a_bench.conditioning.case import Case
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.generator.conditioning import Conditions, case_conditions, object_encoder
 from d2a_bench.generator.configuration_generator import GeneratorConfig
-from d2a_bench.generator.modeling_unet import Draw2ActUNet
 from d2a_bench.generator.text_encoder import TextEncoder, get_text_encoder
+from d2a_bench.generator.unet.modeling_unet import Draw2ActUNet
 from d2a_bench.precision import resolve_precision
 from d2a_bench.video import Video
 
@@ -49,7 +49,7 @@ Denoiser = Draw2ActUNet
 
 def build_denoiser(config: GeneratorConfig, text_dim: int) -> Denoiser:
     """The tiny config's U-Net, untrained (the paper config builds on a pretrained folder instead:
-    ``pipeline_cogvideox.build_model``)."""
+    ``cogvideox.pipeline_cogvideox.build_model``)."""
     if config.backbone != "unet":
         raise InvalidArgumentError(f"the {config.backbone} backbone is built from pretrained weights")
     return Draw2ActUNet(config, text_dim)
@@ -70,7 +70,7 @@ def image_tensor(image: NDArray[np.uint8]) -> torch.Tensor:
 
 
 class Draw2ActPipeline:
-    """A trained generator ready to make videos; build it with ``generator.checkpoint.load_generator``."""
+    """A trained generator ready to make videos; build it with ``generator.factory.load_generator``."""
 
     def __init__(
         self,
@@ -189,3 +189,14 @@ class Draw2ActPipeline:
         cond = self.condition_tensors([case_conditions(case, self.config, self.objects)])
         latents = self.sample_latents(cond, torch.Generator().manual_seed(seed))
         return self.decode_video(latents[0], case)
+
+
+def from_checkpoint(ckpt: dict[str, Any], config: GeneratorConfig, dtype: str = "auto") -> Draw2ActPipeline:
+    """The pipeline of a tiny-config checkpoint (read by ``generator.checkpoint.read_checkpoint``):
+    its U-Net and frame autoencoder, float16 release weights loaded back as float32."""
+    text = Draw2ActPipeline.text_encoder(config)
+    model = build_denoiser(config, text.dim)
+    model.load_state_dict({k: v.float() for k, v in ckpt["model"].items()})
+    ae = FrameAutoencoder(config.autoencoder)
+    ae.load_state_dict({k: v.float() for k, v in ckpt["autoencoder"].items()})
+    return Draw2ActPipeline(config, ae, model, text, dtype)

@@ -29,9 +29,14 @@ from numpy.typing import NDArray
 
 from d2a_bench.conditioning.case import Case
 from d2a_bench.errors import CheckpointError, MissingExtraError
+from d2a_bench.generator.checkpoint import GeneratorCheckpointError
+from d2a_bench.generator.cogvideox.modeling_cogvideox import (
+    Draw2ActCogVideoX,
+    load_trained,
+    transformer_config,
+)
 from d2a_bench.generator.conditioning import Conditions, case_conditions, object_encoder
 from d2a_bench.generator.configuration_generator import GeneratorConfig
-from d2a_bench.generator.modeling_cogvideox import Draw2ActCogVideoX
 from d2a_bench.precision import resolve_precision
 from d2a_bench.video import Video
 
@@ -183,7 +188,7 @@ def depth_video(rel: NDArray[np.floating]) -> torch.Tensor:
 
 
 class CogVideoXDraw2ActPipeline:
-    """A paper-config generator ready to make videos (``generator.checkpoint.load_generator``)."""
+    """A paper-config generator ready to make videos (``generator.factory.load_generator``)."""
 
     def __init__(
         self, config: GeneratorConfig, parts: PretrainedParts, model: Draw2ActCogVideoX, dtype: str = "auto"
@@ -307,3 +312,26 @@ class CogVideoXDraw2ActPipeline:
         cond = self.condition_tensors([case_conditions(case, self.config, self.objects)])
         latents = self.sample_latents(cond, torch.Generator().manual_seed(seed))
         return self.decode_video(latents[0], case)
+
+
+def from_checkpoint(
+    path: Path, ckpt: dict[str, Any], config: GeneratorConfig, dtype: str = "auto"
+) -> CogVideoXDraw2ActPipeline:
+    """A paper-config checkpoint (read by ``generator.checkpoint.read_checkpoint``) on top of its
+    pretrained folder: the folder it was trained on when it is still there, else
+    ``$D2A_COGVIDEOX_WEIGHTS``; the transformer's config must match."""
+    recorded = ckpt.get("pretrained", {})
+    folder = recorded.get("folder", "")
+    if not folder or not Path(folder).is_dir():
+        folder = os.environ.get(WEIGHTS_ENV, "") or folder
+    assert config.cogvideox is not None
+    parts = load_pretrained(folder, dtype=config.cogvideox.dtype)
+    trained_on = recorded.get("transformer_config")
+    if trained_on is not None and transformer_config(parts.transformer) != trained_on:
+        raise GeneratorCheckpointError(
+            f"{path} was trained on another transformer than {parts.folder}/transformer (its config differs)"
+        )
+    model = build_model(config, parts).to(config.cogvideox.dtype)
+    load_trained(model, ckpt["model"])
+    model.eval()
+    return CogVideoXDraw2ActPipeline(config, parts, model, dtype)

@@ -30,22 +30,22 @@ from tqdm import tqdm
 
 from d2a_bench import distributed
 from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
+from d2a_bench.autoencoder.training_autoencoder import AutoencoderSchedule, train_autoencoder
 from d2a_bench.checkpoint_io import save_checkpoint
 from d2a_bench.errors import InvalidArgumentError
-from d2a_bench.generator.autoencoder_training import load_autoencoder, train_autoencoder
-from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA, read_resumable
+from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA, load_autoencoder, read_resumable
 from d2a_bench.generator.conditioning import case_conditions
 from d2a_bench.generator.configuration_generator import GeneratorConfig, GeneratorTrainConfig
-from d2a_bench.generator.data import VideoSet, load_videos
-from d2a_bench.generator.pipeline import (
+from d2a_bench.generator.data import VideoSet, frame_batch, load_videos
+from d2a_bench.generator.unet.pipeline_unet import (
     Draw2ActPipeline,
     build_denoiser,
     initial_noise,
     noise_schedule,
 )
-from d2a_bench.generator.validation import validate
+from d2a_bench.generator.validation import validator
 from d2a_bench.precision import record_sitting
-from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
+from d2a_bench.training_loop import cosine_lr, optimizer_step, run_steps
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,6 +131,33 @@ def training_batch(lat: LatentSet, cfg: GeneratorConfig, batch: int, gen: torch.
     return TrainingBatch(x0, offsets + 1, cond)
 
 
+def _train_autoencoder(
+    data: VideoSet, cfg: GeneratorConfig, train: GeneratorTrainConfig, out: Path, progress: bool
+) -> tuple[FrameAutoencoder, dict[str, Any]]:
+    """Stage 1: the frame autoencoder on the training videos' frames, the object's pixels weighted."""
+
+    def frames(step: int) -> Any:
+        rng = np.random.default_rng(train.seed + 7919 * step)
+        return lambda: frame_batch(data, train.ae_batch // 2, rng)
+
+    schedule = AutoencoderSchedule(
+        steps=train.ae_steps,
+        lr=train.ae_lr,
+        warmup_steps=50,
+        checkpoint_every=train.checkpoint_every,
+        object_weight=train.object_weight,
+    )
+    return train_autoencoder(
+        frames,
+        cfg.autoencoder,
+        schedule,
+        out,
+        seed=train.seed,
+        train_seeds=list(data.seeds),
+        progress=progress,
+    )
+
+
 def timestep_sampler(train: GeneratorTrainConfig, timesteps: int) -> Any:
     """Draws timesteps with density proportional to ``t ** train.timestep_bias`` (0: uniform)."""
 
@@ -142,7 +169,7 @@ def timestep_sampler(train: GeneratorTrainConfig, timesteps: int) -> Any:
     return draw
 
 
-def train_generator(
+def train_unet(
     data_dir: Path,
     out: Path,
     config: GeneratorConfig | None = None,
@@ -152,21 +179,9 @@ def train_generator(
     progress: bool = True,
     device: str = "auto",
 ) -> dict[str, Any]:
-    """Trains (or resumes) the generator checkpoint ``out``; data-parallel under ``torchrun``.
-
-    Args:
-        data_dir: A dataset from ``d2a-bench generate``.
-        out: Checkpoint file; an unfinished one is resumed, a finished one trained further when
-            ``train.steps`` exceeds its steps. Stage 1 writes ``<out stem>.autoencoder.pt`` beside it.
-        config: The generator (variant included).
-        train: Training settings.
-        val_dir: Held-out episodes for validation samples (never trained on).
-        autoencoder_from: An autoencoder or generator checkpoint whose autoencoder to reuse (skips stage 1).
-        device: ``auto`` (this process's GPU if torch sees one, else the CPU), ``cpu`` or ``cuda``.
-
-    Returns:
-        The run's state: steps, wall time and its log of losses and validation figures.
-    """
+    """The tiny config's ``train-generator`` (``generator.factory.train_generator`` documents the
+    arguments): stage 1, the frame autoencoder, writes ``<out stem>.autoencoder.pt`` beside ``out``
+    (skipped with ``autoencoder_from``); stage 2 trains the denoiser in its latents."""
     workers = distributed.start(device)
     try:
         return _train(data_dir, out, config, train, val_dir, autoencoder_from, progress, workers)
@@ -208,7 +223,7 @@ def _train(
     else:
         ae_path = out.with_name(out.stem + ".autoencoder.pt")
         if workers.is_main:
-            ae, ae_state = train_autoencoder(data, cfg.autoencoder, train, ae_path, progress)
+            ae, ae_state = _train_autoencoder(data, cfg, train, ae_path, progress)
         workers.barrier()  # the other processes wait for rank 0's autoencoder
         if not workers.is_main:
             ae, ae_state = load_autoencoder(ae_path, cfg.autoencoder)
@@ -264,15 +279,9 @@ def _train(
             },
         )
 
-    if state["complete"] and state["step"] < train.steps:
-        state["complete"] = False  # asked for more steps: extend the finished run
     gen = torch.Generator().manual_seed(train.seed + 104729 * state["step"])
-    clocks = Clocks(state)
-    bar = tqdm(
-        total=train.steps, initial=state["step"], desc=f"generator {cfg.variant}", disable=not progress
-    )
-    running = None
-    while state["step"] < train.steps:
+
+    def step() -> float:
         # Every process draws the whole global batch, so the generator stays in step, and keeps its slice.
         drawn = training_batch(lat, cfg, train.batch, gen)
         noise = initial_noise(tuple(drawn.x0.shape), cfg.noise_sharing, gen)
@@ -291,27 +300,21 @@ def _train(
         loss = (weight[t] * per_sample).mean()
         lr = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
         optimizer_step(opt, loss, lr, clip=model.parameters())
-        state["step"] += 1
-        running = smoothed(running, workers.mean(loss.detach()))
-        bar.update()
-        bar.set_postfix(loss=f"{running:.4f}")
-        last = state["step"] >= train.steps
-        if val is not None and workers.is_main and (state["step"] % train.val_every == 0 or last):
-            model.eval()
-            figures = validate(pipe, val, out.with_name(out.stem + ".samples"), state["step"])
-            model.train()
-            state["log"].append({"step": state["step"], "loss": running, "cpu_s": clocks.cpu_s(), **figures})
-            bar.write(f"step {state['step']}: " + ", ".join(f"{k} {v:.4f}" for k, v in figures.items()))
-        elif state["step"] % train.checkpoint_every == 0:
-            state["log"].append({"step": state["step"], "loss": running, "cpu_s": clocks.cpu_s()})
-        if state["step"] % train.checkpoint_every == 0 or last:
-            clocks.stamp(state)
-            state["complete"] = last
-            checkpoint()
-    bar.close()
-    clocks.stamp(state)
-    state["complete"] = True
-    checkpoint()
+        return workers.mean(loss.detach())
+
+    run_steps(
+        state,
+        train.steps,
+        step,
+        checkpoint,
+        desc=f"generator {cfg.variant}",
+        checkpoint_every=train.checkpoint_every,
+        progress=progress,
+        validate=validator(pipe, model, val, out.with_name(out.stem + ".samples"))
+        if val is not None and workers.is_main
+        else None,
+        val_every=train.val_every,
+    )
     if workers.is_main:
         out.with_suffix(".log.json").write_text(json.dumps(state["log"], indent=1))
     workers.barrier()  # nobody leaves the group while rank 0 still validates or writes

@@ -41,8 +41,8 @@ import torch
 from torch import nn
 
 from d2a_bench.errors import InvalidArgumentError
-from d2a_bench.generator.configuration_generator import Variant
 from d2a_bench.generator.layers import FusionBlock
+from d2a_bench.generator.variants import Variant
 
 
 def check_transformer(transformer: Any) -> None:

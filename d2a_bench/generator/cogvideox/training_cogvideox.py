@@ -18,7 +18,7 @@ whole transformer.
 A checkpoint holds only what training changes (the transformer's weights or
 its adapters, the fusion blocks, the object projection), the optimizer, and
 the folder it was trained on; the pretrained folder supplies the rest when it
-is loaded (``generator.checkpoint.load_generator``).
+is loaded (``generator.factory.load_generator``).
 """
 
 from __future__ import annotations
@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import Any
 
 import torch
-from tqdm import tqdm
 
 from d2a_bench import distributed
 from d2a_bench.camera import relative_depth
@@ -40,20 +39,20 @@ from d2a_bench.config import DepthConfig
 from d2a_bench.dataset.reader import read_episode, read_manifest
 from d2a_bench.errors import DatasetError, InvalidArgumentError
 from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA, read_resumable
+from d2a_bench.generator.cogvideox.modeling_cogvideox import load_trained, transformer_config
+from d2a_bench.generator.cogvideox.pipeline_cogvideox import (
+    CogVideoXDraw2ActPipeline,
+    build_model,
+    load_pretrained,
+)
 from d2a_bench.generator.conditioning import case_conditions
 from d2a_bench.generator.configuration_generator import (
     GeneratorConfig,
     GeneratorTrainConfig,
     paper_train_config,
 )
-from d2a_bench.generator.modeling_cogvideox import load_trained, transformer_config
-from d2a_bench.generator.pipeline_cogvideox import (
-    CogVideoXDraw2ActPipeline,
-    build_model,
-    load_pretrained,
-)
 from d2a_bench.precision import record_sitting
-from d2a_bench.training_loop import Clocks, cosine_lr, optimizer_step, smoothed
+from d2a_bench.training_loop import cosine_lr, optimizer_step, run_steps
 
 
 class EpisodeStream:
@@ -107,7 +106,7 @@ def _train(
     workers: distributed.Workers,
 ) -> dict[str, Any]:
     from d2a_bench.generator.data import load_videos
-    from d2a_bench.generator.validation import validate
+    from d2a_bench.generator.validation import validator
 
     assert cfg.cogvideox is not None
     torch.manual_seed(train.seed)
@@ -166,14 +165,10 @@ def _train(
             },
         )
 
-    if state["complete"] and state["step"] < train.steps:
-        state["complete"] = False
     rng = random.Random(train.seed + 104729 * state["step"])
     gen = torch.Generator().manual_seed(train.seed + 7 * state["step"])
-    clocks = Clocks(state)
-    bar = tqdm(total=train.steps, initial=state["step"], desc=f"paper {cfg.variant}", disable=not progress)
-    running = None
-    while state["step"] < train.steps:
+
+    def step() -> float:
         # Every process draws the global batch (the generators stay in step) and reads its slice.
         indices = [rng.randrange(len(data.folders)) for _ in range(train.batch)][mine]
         latents, conditions = [], []
@@ -196,25 +191,20 @@ def _train(
         loss = (pred.float() - target).pow(2).mean()
         lr = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
         optimizer_step(opt, loss, lr, clip=params)
-        state["step"] += 1
-        running = smoothed(running, workers.mean(loss.detach()))
-        bar.update()
-        bar.set_postfix(loss=f"{running:.4f}")
-        last = state["step"] >= train.steps
-        entry: dict[str, Any] = {"step": state["step"], "loss": running}
-        if val is not None and workers.is_main and (state["step"] % train.val_every == 0 or last):
-            model.eval()
-            entry |= validate(pipe, val, out.with_name(out.stem + ".samples"), state["step"])
-            model.train()
-        if "val_pixel_l1" in entry or state["step"] % train.checkpoint_every == 0 or last:
-            state["log"].append({**entry, "cpu_s": clocks.cpu_s()})
-        if state["step"] % train.checkpoint_every == 0 or last:
-            clocks.stamp(state)
-            state["complete"] = last
-            checkpoint()
-    bar.close()
-    clocks.stamp(state)
-    state["complete"] = True
-    checkpoint()
+        return workers.mean(loss.detach())
+
+    run_steps(
+        state,
+        train.steps,
+        step,
+        checkpoint,
+        desc=f"paper {cfg.variant}",
+        checkpoint_every=train.checkpoint_every,
+        progress=progress,
+        validate=validator(pipe, model, val, out.with_name(out.stem + ".samples"))
+        if val is not None and workers.is_main
+        else None,
+        val_every=train.val_every,
+    )
     workers.barrier()
     return state
