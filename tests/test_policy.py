@@ -98,6 +98,11 @@ def test_training_resumes_from_its_checkpoint(small_dataset, tiny_checkpoint, tm
     assert train_policy(small_dataset, out, "rgbd", None, QUICK, TINY, progress=False)["step"] == 3
     torch.save({**ckpt, "state": {**ckpt["state"], "step": 2, "complete": False}}, out)  # killed at step 2
     assert train_policy(small_dataset, out, "rgbd", None, QUICK, TINY, progress=False)["step"] == 3
+    between = {**ckpt["state"], "stage": "autoencoder", "step": QUICK.ae_steps, "complete": False}
+    torch.save({**ckpt, "state": between}, out)  # killed after stage 1, before the policy's first checkpoint
+    state = train_policy(small_dataset, out, "rgbd", None, QUICK, TINY, progress=False)
+    ae_l1 = [e["l1"] for e in ckpt["state"]["log"] if e.get("stage") == "autoencoder"]
+    assert state["step"] == 3 and state["autoencoder_l1"] == ae_l1[-1]
     longer = dataclasses.replace(QUICK, steps=5)
     state = train_policy(small_dataset, out, "rgbd", None, longer, TINY, progress=False)
     assert state["step"] == 5

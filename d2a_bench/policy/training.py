@@ -223,6 +223,8 @@ def _train(
             extra={"stage": "autoencoder"},
             completes_run=False,  # the policy stage follows
         )
+        if l1 is None:  # resumed after its last step: the figure is its last log line's
+            l1 = next((e["l1"] for e in reversed(state["log"]) if e.get("stage") == "autoencoder"), None)
         state.update(stage="policy", step=0, autoencoder_l1=l1 if train.ae_steps else None)
         model.autoencoder.requires_grad_(False)
         model.init_encoder()

@@ -114,8 +114,8 @@ class TrainingBatch:
 
 
 def training_batch(lat: LatentSet, cfg: GeneratorConfig, batch: int, gen: torch.Generator) -> TrainingBatch:
-    """``batch`` random videos, each cut to a random window of ``cfg.train_window`` consecutive frames
-    (the DiT's window is the whole video)."""
+    """``batch`` random videos, each cut to a random window of ``cfg.train_window`` consecutive
+    frames, their object features (one time step a generated frame) with them."""
     idx = torch.randint(0, lat.videos.shape[0], (batch,), generator=gen)
     n, window = lat.videos.shape[3], cfg.train_window
     starts = torch.randint(0, n - window + 1, (batch,), generator=gen)
@@ -125,8 +125,7 @@ def training_batch(lat: LatentSet, cfg: GeneratorConfig, batch: int, gen: torch.
     cond = {k: None if v is None else v[idx] for k, v in lat.cond.items()}
     objects = cond["objects"]
     if objects is not None:
-        if cfg.backbone == "unet":  # one time step a frame: cut to the window
-            objects = torch.stack([objects[k][:, offsets[k]] for k in range(batch)])
+        objects = torch.stack([objects[k][:, offsets[k]] for k in range(batch)])  # one step a frame
         cond["objects"] = objects.float()
     return TrainingBatch(x0, offsets + 1, cond)
 
@@ -232,8 +231,7 @@ def _train(
 
     text = Draw2ActPipeline.text_encoder(cfg)
     model = build_denoiser(cfg, text.dim).to(workers.device)
-    if cfg.backbone == "unet":
-        model = model.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
+    model = model.to(memory_format=torch.channels_last)  # type: ignore[call-overload]
     pipe = Draw2ActPipeline(cfg, ae, model, text, train.dtype)
     precision = pipe.precision  # what this sitting trains and validates in
     opt = torch.optim.AdamW(model.parameters(), lr=train.lr, weight_decay=train.weight_decay)
