@@ -1,4 +1,5 @@
-"""The built-in methods: the two bounds (``oracle``, ``first-frame``) and ``external``."""
+"""The built-in methods: the two bounds (``oracle``, ``first-frame``), the ``mismatched`` control and
+``external``."""
 
 from __future__ import annotations
 
@@ -17,7 +18,10 @@ class Oracle(VideoGenerator):
     """The ground-truth render of the expert's episode: an UPPER BOUND, not a method.
 
     It scores what the policy and replay lose on perfect video; no generator
-    can be expected to beat it.
+    can be expected to beat it. ``degrade`` (``--method-option degrade=KIND``, one of
+    :data:`~d2a_bench.methods.degrade.DEGRADATIONS`) makes that video imperfect the way
+    generated video is (blurred, noisy, stalled, through the generator's autoencoder): what
+    the judge loses on a near-perfect generator's output.
     """
 
     name = "oracle"
@@ -25,10 +29,57 @@ class Oracle(VideoGenerator):
     outputs_depth = True
     needs_ground_truth = True
 
+    def __init__(self, degrade: str = "none") -> None:
+        from d2a_bench.methods.degrade import DEGRADATIONS, degrader
+
+        self.degrade = degrade
+        self._degrade = degrader(degrade)
+        if degrade != "none":
+            self.label = f"oracle, {DEGRADATIONS[degrade]} (upper bound)"  # type: ignore[misc]
+
+    def config(self) -> dict[str, Any]:
+        return {} if self.degrade == "none" else {"degrade": self.degrade}
+
     def generate(self, case: Case, truth: Video | None = None) -> Video:
         if truth is None:
             raise MethodError("the oracle needs the expert's rendered episode")
-        return truth
+        return self._degrade(truth)
+
+
+class Mismatched(VideoGenerator):
+    """A CONTROL: a real expert video, of another scene. It must fail.
+
+    Each case gets the expert's rendered episode of a different scene of the same env (its seed
+    drawn from a hash of the case's first frame, in ``[MISMATCH_SEED, MISMATCH_SEED + 10**6)``,
+    beyond every suite's and dataset's seeds): plausible robot motion that does not fit the case.
+    A judge that replays such videos to success would credit a generator for ignoring its inputs.
+    """
+
+    name = "mismatched"
+    label = "mismatched (control: another scene's ground-truth video)"
+    outputs_depth = True
+
+    def __init__(self) -> None:
+        self._envs: dict[str, Any] = {}
+
+    def generate(self, case: Case, truth: Video | None = None) -> Video:
+        import zlib
+
+        from d2a_bench.experts import PickPlaceExpert
+        from d2a_bench.registration import make_env
+        from d2a_bench.rollout import record_episode
+
+        if case.env_id not in self._envs:
+            env = make_env(case.env_id)
+            self._envs[case.env_id] = (env, PickPlaceExpert(env))
+        env, expert = self._envs[case.env_id]
+        seed = MISMATCH_SEED + zlib.crc32(case.first_rgb.tobytes()) % 10**6
+        episode = record_episode(env, seed, expert)
+        return Video(rgb=episode.rgb, depth_m=episode.depth_m.astype(np.float32))
+
+
+MISMATCH_SEED = 50_000_000
+"""Where the mismatched control's scenes start."""
 
 
 class FirstFrame(VideoGenerator):

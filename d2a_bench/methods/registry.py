@@ -8,7 +8,7 @@ from typing import Any
 
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.methods.base import VideoGenerator
-from d2a_bench.methods.builtin import External, FirstFrame, Oracle
+from d2a_bench.methods.builtin import External, FirstFrame, Mismatched, Oracle
 
 ENTRY_POINT_GROUP = "d2a_bench.methods"
 
@@ -25,6 +25,7 @@ def _ours(**options: Any) -> VideoGenerator:
 _REGISTRY: dict[str, Factory] = {
     "oracle": Oracle,
     "first-frame": FirstFrame,
+    "mismatched": Mismatched,
     "external": External,
     "ours": _ours,
 }
