@@ -82,7 +82,7 @@ def _export_dataset(args: argparse.Namespace) -> int:
 
 
 def _train_policy(args: argparse.Namespace) -> int:
-    from d2a_bench.policy.configuration_policy import TrainConfig
+    from d2a_bench.policy.configuration_policy import PolicyConfig, TrainConfig
     from d2a_bench.policy.training import train_policy
 
     overrides = {k: v for k, v in (("steps", args.steps), ("ae_steps", args.ae_steps)) if v is not None}
@@ -93,6 +93,7 @@ def _train_policy(args: argparse.Namespace) -> int:
         args.variant,
         Path(args.val) if args.val else None,
         train,
+        PolicyConfig(variant=args.variant, wrist_from=args.wrist_from),
         autoencoder_from=Path(args.autoencoder_from) if args.autoencoder_from else None,
         device=args.device,
     )
@@ -405,6 +406,13 @@ def _parser_train_policy(sub: Subcommands) -> None:
     p.add_argument("--steps", type=int, help="policy steps (default: TrainConfig.steps)")
     p.add_argument("--ae-steps", type=int, help="autoencoder steps (default: TrainConfig.ae_steps)")
     p.add_argument("--autoencoder-from", help="reuse the autoencoder of this checkpoint (skips stage 1)")
+    p.add_argument(
+        "--wrist-from",
+        choices=("fused", "rgb"),
+        default="fused",
+        help="rgbd: read the wrist from the fused RGB-D tokens or from the RGB tokens alone "
+        "(PolicyConfig.wrist_from)",
+    )
     _add_device_argument(p, "train-policy")
     p.set_defaults(run=_train_policy)
 

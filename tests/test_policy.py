@@ -217,3 +217,17 @@ def test_a_policy_trains_on_the_paper_env_and_scores_its_videos(tmp_path):
     argv = ["--env", "D2A-PickPlace-Paper-v0", "--episodes", "1", "--seed", "3", "--policy", str(policy)]
     assert main(["evaluate", "--method", "first-frame", *argv, "--out", str(out)]) == 0
     assert (out / "results.json").is_file()
+
+
+def test_the_rgbd_wrist_can_be_read_from_rgb_alone():
+    """``wrist_from="rgb"``: the wrist outputs do not depend on the depth video, the rest does."""
+    torch.manual_seed(0)
+    model = MultimodalPolicy(dataclasses.replace(TINY, wrist_from="rgb")).eval()
+    rgb = torch.rand(1, 3, 3, 128, 128)
+    with torch.no_grad():
+        one = model(rgb, torch.rand(1, 3, 1, 128, 128))
+        two = model(rgb, torch.rand(1, 3, 1, 128, 128))
+    assert one.shape == (1, 3, 9)
+    assert torch.allclose(one[..., 6:8], two[..., 6:8]) and not torch.allclose(one[..., :6], two[..., :6])
+    with pytest.raises(InvalidArgumentError, match="wrist_from"):
+        dataclasses.replace(TINY, wrist_from="depth")

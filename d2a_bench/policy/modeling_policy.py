@@ -107,10 +107,11 @@ class ResidualBlock(nn.Module):
 
 
 class JointDecoder(nn.Module):
-    """Per-frame ResNet-style head: a token grid (D, g, g) -> ``OUTPUTS`` numbers."""
+    """Per-frame ResNet-style head: a token grid (D, g, g) -> ``outputs`` numbers."""
 
-    def __init__(self, cfg: PolicyConfig) -> None:
+    def __init__(self, cfg: PolicyConfig, outputs: int = OUTPUTS) -> None:
         super().__init__()
+        self.outputs = outputs
         self.grid = cfg.autoencoder.latent_size // cfg.patch
         self.net = nn.Sequential(
             ResidualBlock(cfg.dim),
@@ -120,13 +121,13 @@ class JointDecoder(nn.Module):
             nn.Flatten(),
             nn.Linear(cfg.dim, cfg.dim),
             nn.SiLU(),
-            nn.Linear(cfg.dim, OUTPUTS),
+            nn.Linear(cfg.dim, outputs),
         )
 
     def forward(self, tokens: torch.Tensor) -> torch.Tensor:
         b, t, _s, d = tokens.shape
         grid = tokens.reshape(b * t, self.grid, self.grid, d).permute(0, 3, 1, 2)
-        return self.net(grid).view(b, t, OUTPUTS)
+        return self.net(grid).view(b, t, self.outputs)
 
 
 class MultimodalPolicy(nn.Module):
@@ -154,6 +155,8 @@ class MultimodalPolicy(nn.Module):
         if not cfg.uses_depth:
             self.rgb_from_depth, self.depth_from_rgb = nn.ModuleList(), nn.ModuleList()
         self.decoder = JointDecoder(cfg)
+        # See PolicyConfig.wrist_from: the wrist read from the RGB tokens alone, before any depth.
+        self.wrist = JointDecoder(cfg, 2) if cfg.uses_depth and cfg.wrist_from == "rgb" else None
         self.register_buffer("joint_mean", torch.zeros(7))
         self.register_buffer("joint_std", torch.ones(7))
 
@@ -180,6 +183,7 @@ class MultimodalPolicy(nn.Module):
         if int(t0.max()) + rgb.shape[1] > self.config.max_frames:
             raise ValueError(f"the policy handles at most {self.config.max_frames} frames")
         a = self.rgb(self._latents(rgb), t0)
+        rgb_tokens = a
         if self.depth is not None:
             if depth is None:
                 raise ValueError("the rgbd policy needs a depth video")
@@ -187,7 +191,10 @@ class MultimodalPolicy(nn.Module):
             for to_a, to_b in zip(self.rgb_from_depth, self.depth_from_rgb, strict=True):
                 a, b = to_a(a, b), to_b(b, a)
             a = a + b
-        return self.decoder(a)
+        out = self.decoder(a)
+        if self.wrist is not None:
+            out = torch.cat([out[..., :6], self.wrist(rgb_tokens), out[..., 8:]], -1)
+        return out
 
     def targets(self, joints: torch.Tensor) -> torch.Tensor:
         """Joint angles [rad] (..., 7) -> the regression targets (..., 8) the head predicts."""
