@@ -155,7 +155,11 @@ def _train(
 
     if out.is_file():
         ckpt = load_checkpoint(out)
-        if ckpt.get("schema") != CHECKPOINT_SCHEMA or ckpt.get("policy_config") != cfg.to_dict():
+        # Compared as configs, so that a field added since (at its default) does not count as a change.
+        same = (
+            ckpt.get("schema") == CHECKPOINT_SCHEMA and PolicyConfig.from_dict(ckpt["policy_config"]) == cfg
+        )
+        if not same:
             raise InvalidArgumentError(f"{out} was trained with another config; choose a new --out")
         model.load_state_dict(ckpt["model"])
         ae_opt.load_state_dict(ckpt["ae_optimizer"])
