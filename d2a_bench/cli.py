@@ -85,8 +85,8 @@ def _train_policy(args: argparse.Namespace) -> int:
     from d2a_bench.policy.configuration_policy import PolicyConfig, TrainConfig
     from d2a_bench.policy.training import train_policy
 
-    overrides = {k: v for k, v in (("steps", args.steps), ("ae_steps", args.ae_steps)) if v is not None}
-    train = TrainConfig(**overrides)
+    asked = (("steps", args.steps), ("ae_steps", args.ae_steps), ("val_replays", args.val_replays))
+    train = TrainConfig(**{k: v for k, v in asked if v is not None})
     state = train_policy(
         Path(args.data),
         Path(args.out),
@@ -406,6 +406,11 @@ def _parser_train_policy(sub: Subcommands) -> None:
     p.add_argument("--steps", type=int, help="policy steps (default: TrainConfig.steps)")
     p.add_argument("--ae-steps", type=int, help="autoencoder steps (default: TrainConfig.ae_steps)")
     p.add_argument("--autoencoder-from", help="reuse the autoencoder of this checkpoint (skips stage 1)")
+    p.add_argument(
+        "--val-replays",
+        type=int,
+        help="at each validation also replay this many --val episodes and log the success rate (default 0)",
+    )
     p.add_argument(
         "--wrist-from",
         choices=("fused", "rgb"),

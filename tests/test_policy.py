@@ -231,3 +231,14 @@ def test_the_rgbd_wrist_can_be_read_from_rgb_alone():
     assert torch.allclose(one[..., 6:8], two[..., 6:8]) and not torch.allclose(one[..., :6], two[..., :6])
     with pytest.raises(InvalidArgumentError, match="wrist_from"):
         dataclasses.replace(TINY, wrist_from="depth")
+
+
+def test_validation_can_replay_held_out_episodes(small_dataset, tiny_checkpoint, make):
+    """``val_replays``: validation also replays episodes and reports how many succeed."""
+    from d2a_bench.policy.training import evaluate
+
+    model = load_policy(tiny_checkpoint)
+    data = load_episodes(small_dataset, _depth())
+    figures = evaluate(model, data, 1, replays=2, env=make())
+    assert 0.0 <= figures["val_success"] <= 1.0 and "joint7_mae_rad" in figures
+    assert "val_success" not in evaluate(model, data, 1)

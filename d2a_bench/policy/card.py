@@ -36,15 +36,22 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         f"- autoencoder steps: {train['ae_steps']} (batch {train['ae_batch']} frames of each modality)",
         f"- policy steps: {state['step']} of {train['steps']} (batch {train['batch']} clips of "
         f"{train['clip_frames']} frames), complete: {state.get('complete', False)}",
-        f"- wall time: {state['wall_s'] / 60:.1f} min on 2 CPU cores",
+        f"- wall time: {state['wall_s'] / 60:.1f} min on 2 CPU cores; process CPU time "
+        f"{state.get('cpu_s', float('nan')) / 60:.1f} min",
         f"- computed in: {describe_sittings(state.get('precision'))}",
         f"- parameters: {params / 1e6:.2f} M",
         "",
         f"## Validation during training (the first {train['val_episodes']} held-out episodes, whole videos)",
         "",
-        "| step | joint MAE [rad] | gripper accuracy |",
-        "|---|---|---|",
-        *[f"| {e['step']} | {e['joint_mae_rad']:.4f} | {e['gripper_acc']:.3f} |" for e in vals],
+        "| step | CPU time [min] | joint MAE [rad] | wrist MAE [rad] | gripper accuracy | replayed |",
+        "|---|---|---|---|---|---|",
+        *[
+            f"| {e['step']} | {e.get('cpu_s', float('nan')) / 60:.1f} | {e['joint_mae_rad']:.4f} | "
+            f"{e.get('joint7_mae_rad', float('nan')):.4f} | {e['gripper_acc']:.3f} | "
+            + (f"{100 * e['val_success']:.0f} %" if "val_success" in e else "-")
+            + " |"
+            for e in vals
+        ],
         "",
     ]
     for key, value in (extra or {}).items():

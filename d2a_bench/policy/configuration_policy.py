@@ -87,6 +87,10 @@ class TrainConfig:
     val_every: int = 250
     checkpoint_every: int = 100
     val_episodes: int = 10
+    val_replays: int = 0
+    """Also replay this many held-out episodes at each validation (their ground-truth videos ->
+    the policy -> the evaluator's replay) and log the success rate: the judge's own ceiling
+    during training, its learning curve against CPU time. 0: joint figures only."""
     seed: int = 0
     augment: bool = True
     threads: int = 2

@@ -39,8 +39,16 @@ CHECKPOINT_SCHEMA = "d2a-bench/policy/2"
 """2: the head predicts (cos 2q7, sin 2q7) for the wrist (``modeling_policy``)."""
 
 
-def evaluate(model: MultimodalPolicy, data: EpisodeArrays, episodes: int | None = None) -> dict[str, float]:
-    """Mean absolute joint error [rad] and gripper accuracy on whole episodes."""
+def evaluate(
+    model: MultimodalPolicy,
+    data: EpisodeArrays,
+    episodes: int | None = None,
+    replays: int = 0,
+    env: Any = None,
+) -> dict[str, float]:
+    """Mean absolute joint error [rad] and gripper accuracy on whole episodes; with ``replays``
+    and the episodes' ``env``, also the success rate of replaying that many of them
+    (``val_success``: ground-truth video -> policy -> the evaluator's replay)."""
     model.eval()
     device = model.joint_mean.device
     errs, hits = [], []
@@ -53,12 +61,25 @@ def evaluate(model: MultimodalPolicy, data: EpisodeArrays, episodes: int | None 
             joints = model.joints(out)[0].cpu().numpy()
             errs.append(np.abs(joints - data.joints[e]).mean(axis=0))
             hits.append(((model.gripper_logit(out)[0] > 0).cpu().numpy() == (data.gripper[e] > 0.5)).mean())
+    wins = []
+    if replays:
+        from d2a_bench.replay import EVALUATOR_REPLAY, replay
+
+        with torch.no_grad():
+            for e in range(min(replays, data.rgb.shape[0])):
+                rgb = torch.from_numpy(data.rgb[e : e + 1]).permute(0, 1, 4, 2, 3).float() / 255.0
+                depth = torch.from_numpy(data.depth[e : e + 1].astype(np.float32))[:, :, None]
+                out = model(rgb.to(device), depth.to(device) if model.config.uses_depth else None)
+                joints = model.joints(out)[0].cpu().double().numpy()
+                grip = torch.sigmoid(model.gripper_logit(out)[0]).cpu().double().numpy()
+                wins.append(replay(env, data.seeds[e], joints, grip, EVALUATOR_REPLAY).success)
     model.train()
     per_joint = np.mean(errs, axis=0)
     return {
         "joint_mae_rad": float(per_joint.mean()),
         "gripper_acc": float(np.mean(hits)),
         **{f"joint{k + 1}_mae_rad": float(v) for k, v in enumerate(per_joint)},
+        **({"val_success": float(np.mean(wins))} if wins else {}),
     }
 
 
@@ -234,6 +255,17 @@ def _train(
         model.init_encoder()
 
     net = workers.wrap(model)
+    envs: list[Any] = []
+
+    def replay_env() -> Any:
+        """The validation episodes' env, made on the first replay (rank 0 only)."""
+        if train.val_replays and not envs:
+            from d2a_bench.dataset.reader import read_manifest
+            from d2a_bench.registration import make_env
+
+            assert val_dir is not None
+            envs.append(make_env(read_manifest(Path(val_dir))["env_id"]))
+        return envs[0] if envs else None
 
     def step() -> float:
         batch = sample_clips(data, train.batch, train.clip_frames, rng)
@@ -253,7 +285,7 @@ def _train(
         desc=f"policy {variant}",
         checkpoint_every=train.checkpoint_every,
         progress=progress,
-        validate=(lambda n: evaluate(model, val, train.val_episodes))
+        validate=(lambda n: evaluate(model, val, train.val_episodes, train.val_replays, replay_env()))
         if val is not None and workers.is_main
         else None,
         val_every=train.val_every,
