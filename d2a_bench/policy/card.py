@@ -20,6 +20,10 @@ def seed_ranges(seeds: list[int]) -> str:
     return ", ".join(f"{a}..{b}" if a != b else f"{a}" for a, b in runs) or "none"
 
 
+def _minutes(seconds: float | None, unit: str = " min") -> str:
+    return "not recorded" if seconds is None else f"{seconds / 60:.1f}{unit}"
+
+
 def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = None) -> str:
     """Markdown: the training command, data seeds, steps, wall time and validation figures."""
     ckpt = load_checkpoint(checkpoint)
@@ -37,7 +41,7 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         f"- policy steps: {state['step']} of {train['steps']} (batch {train['batch']} clips of "
         f"{train['clip_frames']} frames), complete: {state.get('complete', False)}",
         f"- wall time: {state['wall_s'] / 60:.1f} min on 2 CPU cores; process CPU time "
-        f"{state.get('cpu_s', float('nan')) / 60:.1f} min",
+        f"{_minutes(state.get('cpu_s'))}",
         f"- computed in: {describe_sittings(state.get('precision'))}",
         f"- parameters: {params / 1e6:.2f} M",
         "",
@@ -46,7 +50,7 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         "| step | CPU time [min] | joint MAE [rad] | wrist MAE [rad] | gripper accuracy | replayed |",
         "|---|---|---|---|---|---|",
         *[
-            f"| {e['step']} | {e.get('cpu_s', float('nan')) / 60:.1f} | {e['joint_mae_rad']:.4f} | "
+            f"| {e['step']} | {_minutes(e.get('cpu_s'), '')} | {e['joint_mae_rad']:.4f} | "
             f"{e.get('joint7_mae_rad', float('nan')):.4f} | {e['gripper_acc']:.3f} | "
             + (f"{100 * e['val_success']:.0f} %" if "val_success" in e else "-")
             + " |"
