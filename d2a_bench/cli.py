@@ -413,9 +413,9 @@ def _parser_train_policy(sub: Subcommands) -> None:
     )
     p.add_argument(
         "--wrist-from",
-        choices=("fused", "rgb"),
+        choices=("fused", "rgb", "crop"),
         default="fused",
-        help="rgbd: read the wrist from the fused RGB-D tokens or from the RGB tokens alone "
+        help="read the wrist from the fused tokens, the RGB tokens alone (rgbd) or a crop around the hand "
         "(PolicyConfig.wrist_from)",
     )
     _add_device_argument(p, "train-policy")

@@ -242,3 +242,34 @@ def test_validation_can_replay_held_out_episodes(small_dataset, tiny_checkpoint,
     figures = evaluate(model, data, 1, replays=2, env=make())
     assert 0.0 <= figures["val_success"] <= 1.0 and "joint7_mae_rad" in figures
     assert "val_success" not in evaluate(model, data, 1)
+
+
+def test_hand_crops_are_centred_where_asked():
+    from d2a_bench.policy.modeling_policy import hand_crops
+
+    frames = torch.zeros(1, 3, 128, 128)
+    frames[0, :, 40, 90] = 1.0  # the pixel whose centre is (90.5, 40.5)
+    crop = hand_crops(frames, torch.tensor([[90.5 / 128, 40.5 / 128]]), 16)
+    assert crop.shape == (1, 3, 16, 16)
+    peak = divmod(int(crop[0, 0].argmax()), 16)
+    assert peak in {(7, 7), (7, 8), (8, 7), (8, 8)}
+
+
+def test_a_crop_wrist_policy_trains_loads_and_predicts(small_dataset, tmp_path):
+    """``wrist_from="crop"``: the hand's position is an output, learned; the crop follows it."""
+    from d2a_bench.policy.modeling_policy import HAND
+
+    cfg = dataclasses.replace(TINY, wrist_from="crop", crop_px=16)
+    out = tmp_path / "crop.pt"
+    state = train_policy(small_dataset, out, "rgb", None, QUICK, cfg, progress=False)
+    assert state["complete"]
+    model = load_policy(out)
+    assert model.config.wrist_from == "crop" and model.wrist_crop is not None
+    data = load_episodes(small_dataset, _depth())
+    assert data.hand is not None and data.hand.shape == (*data.joints.shape[:2], 2)
+    assert data.hand.min() > 0.0 and data.hand.max() < 1.0
+    pred = predict(model, data.rgb[0])
+    assert pred.joints.shape == (data.rgb.shape[1], 7)
+    with torch.no_grad():
+        rgb = torch.from_numpy(data.rgb[:1]).permute(0, 1, 4, 2, 3).float() / 255.0
+        assert model(rgb)[..., HAND].shape == (1, data.rgb.shape[1], 2)

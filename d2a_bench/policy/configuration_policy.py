@@ -36,18 +36,24 @@ class PolicyConfig:
     about one episode in five. The autoencoder itself stays as stage 1 left it.
     """
     wrist_from: str = "fused"
-    """Where the ``rgbd`` policy reads the wrist (joint 7) from: ``fused`` (the decoder of the
-    summed RGB and depth tokens, as every other output) or ``rgb`` (a head of its own on the RGB
-    tokens, before the cross-attention: depth never reaches it). Measured: on the 5 held-out
-    cases where the RGB-D judge lost the wrist by ~1 rad, with joints 1-6 within 0.02 rad, an
-    RGB-only judge trained on the same data read it right (``../shared/DESIGN.md``)."""
+    """Where the policy reads the wrist (joint 7) from: ``fused`` (the decoder of the summed RGB
+    and depth tokens, as every other output), ``rgb`` (``rgbd`` only: a head of its own on the RGB
+    tokens, before the cross-attention: depth never reaches it; on the 5 held-out cases where the
+    RGB-D judge lost the wrist by ~1 rad, with joints 1-6 within 0.02 rad, an RGB-only judge
+    trained on the same data read it right, ``../shared/DESIGN.md``) or ``crop`` (a small CNN on
+    a full-resolution ``crop_px`` square of the RGB frame around the hand, whose position a head
+    of its own regresses: at the autoencoder's 8x compression the hand is about one latent cell,
+    and the wrist's validation error stayed at 0.31-0.36 rad from step 250 to 3000 of training
+    on 1500 episodes)."""
+    crop_px: int = 32
+    """Side of the hand crop for ``wrist_from="crop"`` [px of the policy's frames]."""
     depth_near_m: float = 0.85
     depth_far_m: float = 2.0
     """Depth is clipped to [near, far] and scaled to [0, 1] before encoding."""
 
     def __post_init__(self) -> None:
-        if self.wrist_from not in ("fused", "rgb"):
-            raise InvalidArgumentError(f"wrist_from is fused or rgb, got {self.wrist_from!r}")
+        if self.wrist_from not in ("fused", "rgb", "crop"):
+            raise InvalidArgumentError(f"wrist_from is fused, rgb or crop, got {self.wrist_from!r}")
         if self.variant not in VARIANTS:
             raise InvalidArgumentError(
                 f"policy variant must be one of {', '.join(VARIANTS)}, got {self.variant!r}"

@@ -32,6 +32,8 @@ class EpisodeArrays:
     joints: NDArray[np.float32]  # (E, N, 7)
     gripper: NDArray[np.float32]  # (E, N)
     seeds: tuple[int, ...]
+    hand: NDArray[np.float32] | None = None
+    """(E, N, 2) the projected end-effector site (x, y) as fractions of the frame side."""
 
 
 def resized(
@@ -55,8 +57,9 @@ def load_episodes(
 ) -> EpisodeArrays:
     """Decodes a dataset's successful episodes into arrays, resized to ``size`` when given (a
     320x320 dataset trains the 128x128 policy as its videos will be read)."""
-    rgb, dep, joints, grip, seeds = [], [], [], [], []
+    rgb, dep, joints, grip, seeds, hands = [], [], [], [], [], []
     for ep in iter_episodes(root):
+        hands.append((ep.ee_px / np.array([ep.rgb.shape[2], ep.rgb.shape[1]])).astype(np.float32))
         frames, rel = ep.rgb, relative_depth(ep.depth_m, depth)
         if size is not None and frames.shape[1:3] != (size, size):
             frames, rel = resized(frames, rel, size)
@@ -69,17 +72,20 @@ def load_episodes(
             break
     if not seeds:
         raise DatasetError(f"{root} holds no successful episodes to train on")
-    return EpisodeArrays(np.stack(rgb), np.stack(dep), np.stack(joints), np.stack(grip), tuple(seeds))
+    return EpisodeArrays(
+        np.stack(rgb), np.stack(dep), np.stack(joints), np.stack(grip), tuple(seeds), np.stack(hands)
+    )
 
 
 def sample_clips(
-    data: EpisodeArrays, batch: int, frames: int, rng: np.random.Generator
-) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+    data: EpisodeArrays, batch: int, frames: int, rng: np.random.Generator, hands: bool = False
+) -> tuple[torch.Tensor, ...]:
     """A batch of clips.
 
     Returns:
         rgb (B, T, 3, H, W) in [0, 1], depth (B, T, 1, H, W), joints (B, T, 7), gripper (B, T),
-        and each clip's first frame index in its episode (B,).
+        and each clip's first frame index in its episode (B,); with ``hands``, then the hand's
+        position (B, T, 2) (``EpisodeArrays.hand``). The draws are the same either way.
     """
     e = rng.integers(0, data.rgb.shape[0], batch)
     n = data.rgb.shape[1]
@@ -89,7 +95,11 @@ def sample_clips(
     depth = torch.from_numpy(data.depth[e[:, None], idx].astype(np.float32))[:, :, None]
     joints = torch.from_numpy(data.joints[e[:, None], idx])
     gripper = torch.from_numpy(data.gripper[e[:, None], idx])
-    return rgb, depth, joints, gripper, torch.from_numpy(start)
+    if not hands:
+        return rgb, depth, joints, gripper, torch.from_numpy(start)
+    if data.hand is None:
+        raise DatasetError("these episodes were loaded without the hand's position")
+    return rgb, depth, joints, gripper, torch.from_numpy(start), torch.from_numpy(data.hand[e[:, None], idx])
 
 
 def _blur(x: torch.Tensor, sigma: float) -> torch.Tensor:

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
@@ -130,6 +131,50 @@ class JointDecoder(nn.Module):
         return self.net(grid).view(b, t, self.outputs)
 
 
+HAND = slice(9, 11)
+"""Where a ``wrist_from="crop"`` policy's output holds the hand's position (x, y) / frame side."""
+
+
+def hand_crops(frames: torch.Tensor, centres: torch.Tensor, size: int) -> torch.Tensor:
+    """Square crops of ``size`` px around ``centres``, sampled bilinearly (edges repeated).
+
+    Args:
+        frames: (N, 3, H, W) in [0, 1], square.
+        centres: (N, 2) crop centres (x, y) as fractions of the frame side (DESIGN.md's pixel
+            convention: 0 the left or top edge, 1 the right or bottom one).
+    Returns:
+        (N, 3, size, size).
+    """
+    n, _, h, w = frames.shape
+    theta = torch.zeros(n, 2, 3, dtype=frames.dtype, device=frames.device)
+    theta[:, 0, 0] = size / w
+    theta[:, 1, 1] = size / h
+    theta[:, :, 2] = centres * 2 - 1
+    grid = F.affine_grid(theta, [n, 3, size, size], align_corners=False)
+    return F.grid_sample(frames, grid, mode="bilinear", padding_mode="border", align_corners=False)
+
+
+class WristFromCrop(nn.Module):
+    """(cos 2q7, sin 2q7) of every frame from a full-resolution crop around the hand."""
+
+    def __init__(self, cfg: PolicyConfig) -> None:
+        super().__init__()
+        widths = (32, 64, 96, 96)
+        layers: list[nn.Module] = []
+        cin = 3
+        for k, width in enumerate(widths):
+            layers += [nn.Conv2d(cin, width, 3, 1 if k == 0 else 2, 1), nn.GroupNorm(8, width), nn.SiLU()]
+            cin = width
+        self.net = nn.Sequential(*layers, nn.AdaptiveAvgPool2d(1), nn.Flatten(), nn.Linear(cin, 2))
+        self.size = cfg.crop_px
+
+    def forward(self, rgb: torch.Tensor, centres: torch.Tensor) -> torch.Tensor:
+        """``rgb`` (B, T, 3, H, W), ``centres`` (B, T, 2) -> (B, T, 2)."""
+        b, t = rgb.shape[:2]
+        crops = hand_crops(rgb.flatten(0, 1), centres.flatten(0, 1), self.size)
+        return self.net(crops * 2 - 1).view(b, t, 2)
+
+
 class MultimodalPolicy(nn.Module):
     """Videos to per-frame joints.
 
@@ -155,8 +200,11 @@ class MultimodalPolicy(nn.Module):
         if not cfg.uses_depth:
             self.rgb_from_depth, self.depth_from_rgb = nn.ModuleList(), nn.ModuleList()
         self.decoder = JointDecoder(cfg)
-        # See PolicyConfig.wrist_from: the wrist read from the RGB tokens alone, before any depth.
+        # See PolicyConfig.wrist_from: the wrist read from the RGB tokens alone, before any depth,
+        # or from a crop around the hand, whose position its own head regresses.
         self.wrist = JointDecoder(cfg, 2) if cfg.uses_depth and cfg.wrist_from == "rgb" else None
+        self.hand = JointDecoder(cfg, 2) if cfg.wrist_from == "crop" else None
+        self.wrist_crop = WristFromCrop(cfg) if cfg.wrist_from == "crop" else None
         self.register_buffer("joint_mean", torch.zeros(7))
         self.register_buffer("joint_std", torch.ones(7))
 
@@ -175,9 +223,15 @@ class MultimodalPolicy(nn.Module):
         return z.view(b, t, *z.shape[1:])
 
     def forward(
-        self, rgb: torch.Tensor, depth: torch.Tensor | None = None, t0: torch.Tensor | None = None
+        self,
+        rgb: torch.Tensor,
+        depth: torch.Tensor | None = None,
+        t0: torch.Tensor | None = None,
+        hand: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        """``t0``: (B,) index of each clip's first frame in its episode (0 for whole videos)."""
+        """``t0``: (B,) index of each clip's first frame in its episode (0 for whole videos).
+        ``hand``: (B, T, 2) where to crop the hand (``wrist_from="crop"``; training passes the true
+        position, inference the policy's own estimate, the default)."""
         if t0 is None:
             t0 = torch.zeros(rgb.shape[0], dtype=torch.long)
         if int(t0.max()) + rgb.shape[1] > self.config.max_frames:
@@ -194,6 +248,11 @@ class MultimodalPolicy(nn.Module):
         out = self.decoder(a)
         if self.wrist is not None:
             out = torch.cat([out[..., :6], self.wrist(rgb_tokens), out[..., 8:]], -1)
+        if self.hand is not None and self.wrist_crop is not None:
+            where = self.hand(a)
+            centres = where.detach() if hand is None else hand
+            wrist = self.wrist_crop(rgb, centres.clamp(0, 1))
+            out = torch.cat([out[..., :6], wrist, out[..., 8:], where], -1)
         return out
 
     def targets(self, joints: torch.Tensor) -> torch.Tensor:

@@ -31,7 +31,7 @@ from d2a_bench.config import DepthConfig
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.policy.configuration_policy import PolicyConfig, TrainConfig
 from d2a_bench.policy.data import EpisodeArrays, augment_clip, load_episodes, sample_clips
-from d2a_bench.policy.modeling_policy import GRIPPER, MultimodalPolicy
+from d2a_bench.policy.modeling_policy import GRIPPER, HAND, MultimodalPolicy
 from d2a_bench.precision import record_sitting, resolve_precision
 from d2a_bench.training_loop import cosine_lr, optimizer_step, run_steps
 
@@ -94,10 +94,13 @@ def policy_loss(
     ``net`` runs the forward pass (``model`` itself, or ``model`` in DDP); L1 on the
     head's joint targets plus ``gripper_weight`` times BCE on the gripper command.
     """
-    rgb, dep, joints, grip, t0 = batch
-    out = net(rgb, dep if model.config.uses_depth else None, t0)
+    rgb, dep, joints, grip, t0, *hand = batch
+    out = net(rgb, dep if model.config.uses_depth else None, t0, *hand)
     loss = F.l1_loss(out[..., :GRIPPER], model.targets(joints))
-    return loss + gripper_weight * F.binary_cross_entropy_with_logits(model.gripper_logit(out), grip)
+    loss = loss + gripper_weight * F.binary_cross_entropy_with_logits(model.gripper_logit(out), grip)
+    if hand:  # wrist_from="crop": the crop is cut at the true hand, whose position is learned too
+        loss = loss + F.l1_loss(out[..., HAND], hand[0])
+    return loss
 
 
 def train_policy(
@@ -268,11 +271,13 @@ def _train(
         return envs[0] if envs else None
 
     def step() -> float:
-        batch = sample_clips(data, train.batch, train.clip_frames, rng)
+        rgb, dep, joints, grip, *rest = sample_clips(
+            data, train.batch, train.clip_frames, rng, hands=cfg.wrist_from == "crop"
+        )
         if train.augment:  # on the whole batch, so the generator advances alike in every process
-            batch = (*augment_clip(*batch[:4], rng), batch[4])
-        rgb, dep, joints, grip, t0 = (x[mine].to(workers.device) for x in batch)
-        loss = policy_loss(net, model, (rgb, dep, joints, grip, t0), train.gripper_weight)
+            rgb, dep, joints, grip = augment_clip(rgb, dep, joints, grip, rng)
+        batch = (rgb, dep, joints, grip, *rest)
+        loss = policy_loss(net, model, tuple(x[mine].to(workers.device) for x in batch), train.gripper_weight)
         lr = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
         optimizer_step(opt, loss, lr, clip=params)
         return workers.mean(loss.detach())
