@@ -273,3 +273,16 @@ def test_a_crop_wrist_policy_trains_loads_and_predicts(small_dataset, tmp_path):
     with torch.no_grad():
         rgb = torch.from_numpy(data.rgb[:1]).permute(0, 1, 4, 2, 3).float() / 255.0
         assert model(rgb)[..., HAND].shape == (1, data.rgb.shape[1], 2)
+
+
+def test_a_release_copy_resumes_with_a_fresh_optimizer(small_dataset, tiny_checkpoint, tmp_path):
+    """Training resumed from ``export_release``'s copy (no optimizer state) goes on, and says so."""
+    from d2a_bench.policy.card import model_card
+    from d2a_bench.policy.training import export_release
+
+    out = export_release(tiny_checkpoint, tmp_path / "release.pt")
+    state = train_policy(
+        small_dataset, out, "rgbd", None, dataclasses.replace(QUICK, steps=4), TINY, progress=False
+    )
+    assert state["step"] == 4 and state["fresh_optimizer_at"] == [3]
+    assert "fresh optimizer at step(s) [3]" in model_card(out, "cmd")

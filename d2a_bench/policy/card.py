@@ -43,6 +43,11 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         f"- wall time: {state['wall_s'] / 60:.1f} min on 2 CPU cores; process CPU time "
         f"{_minutes(state.get('cpu_s'))}",
         f"- computed in: {describe_sittings(state.get('precision'))}",
+        *(
+            [f"- resumed from a release copy with a fresh optimizer at step(s) {state['fresh_optimizer_at']}"]
+            if state.get("fresh_optimizer_at")
+            else []
+        ),
         f"- parameters: {params / 1e6:.2f} M",
         "",
         f"## Validation during training (the first {train['val_episodes']} held-out episodes, whole videos)",

@@ -186,9 +186,12 @@ def _train(
         if not same:
             raise InvalidArgumentError(f"{out} was trained with another config; choose a new --out")
         model.load_state_dict(ckpt["model"])
-        ae_opt.load_state_dict(ckpt["ae_optimizer"])
-        opt.load_state_dict(ckpt["optimizer"])
         state = ckpt["state"]
+        if "optimizer" in ckpt:
+            ae_opt.load_state_dict(ckpt["ae_optimizer"])
+            opt.load_state_dict(ckpt["optimizer"])
+        else:  # a release copy (export_release drops the optimizers): go on with fresh ones
+            state.setdefault("fresh_optimizer_at", []).append(state["step"])
         rng = np.random.default_rng(train.seed + 7919 * (state["step"] + 1))
         torch.manual_seed(train.seed + state["step"])
     elif autoencoder_from is not None:
