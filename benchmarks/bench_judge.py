@@ -23,7 +23,6 @@ closing figures use the ``standard`` suite (``--seed 2000000 --seeds 100``).
 from __future__ import annotations
 
 import argparse
-import math
 import tempfile
 import time
 from collections import Counter, defaultdict
@@ -31,15 +30,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-
-def wilson(k: int, n: int) -> tuple[float, float]:
-    if n == 0:
-        return 0.0, 1.0
-    z, p = 1.96, k / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def _mod_pi(d: np.ndarray) -> np.ndarray:
@@ -62,6 +52,7 @@ def main() -> None:
     import d2a_bench
     from d2a_bench.experts import PickPlaceExpert
     from d2a_bench.methods.degrade import DEGRADATIONS, degrader
+    from d2a_bench.metrics.scores import wilson_interval
     from d2a_bench.policy.inference import load_policy, predict
     from d2a_bench.replay import EVALUATOR_REPLAY, replay
     from d2a_bench.rollout import record_episode
@@ -116,7 +107,7 @@ def main() -> None:
         cells = []
         for name in policies:
             k = wins[kind, name]
-            lo, hi = wilson(k, n)
+            lo, hi = wilson_interval(k, n)
             fails = ", ".join(f"{r} {c}" for r, c in reasons[kind, name].most_common() if r != "success")
             cells.append(f"{k}/{n} ({100 * lo:.1f}-{100 * hi:.1f})" + (f"; {fails}" if fails else ""))
         print(f"| {DEGRADATIONS[kind]} | " + " | ".join(cells) + " |")

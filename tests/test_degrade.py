@@ -8,8 +8,9 @@ import pytest
 from d2a_bench.conditioning.case import case_from_episode
 from d2a_bench.dataset.reader import iter_episodes
 from d2a_bench.errors import InvalidArgumentError
-from d2a_bench.methods.degrade import DEGRADATIONS, HOLD_EVERY, degrader, psnr_db
+from d2a_bench.methods.degrade import DEGRADATIONS, HOLD_EVERY, degrader
 from d2a_bench.methods.registry import make_method
+from d2a_bench.metrics.scores import psnr
 from d2a_bench.video import Video
 
 
@@ -26,7 +27,7 @@ def test_every_degradation_changes_the_video_but_not_frame_0(truth, kind):
     assert out.rgb.shape == video.rgb.shape and out.rgb.dtype == np.uint8
     assert out.depth_m is not None and out.depth_m.shape == video.depth_m.shape
     assert np.array_equal(out.rgb[0], video.rgb[0]) and np.array_equal(out.depth_m[0], video.depth_m[0])
-    assert 15.0 < psnr_db(out.rgb, video.rgb) < float("inf")
+    assert 15.0 < psnr(video.rgb, out.rgb, 255.0) < float("inf")
 
 
 def test_degradations_are_deterministic_and_hold_repeats_frames(truth):

@@ -26,7 +26,6 @@ from collections.abc import Callable
 import numpy as np
 import torch
 import torch.nn.functional as F
-from numpy.typing import NDArray
 
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.video import Video
@@ -36,8 +35,6 @@ NOISE_RGB = 8.0
 """Standard deviation of the RGB noise [grey levels of 255]."""
 NOISE_DEPTH_M = 0.005
 HOLD_EVERY = 6
-DEPTH_RANGE_M = (0.85, 2.0)
-"""The relative-depth range the autoencoder sees (the shipped envs' near and far planes)."""
 
 
 def _gaussian_blur(frames: torch.Tensor, sigma: float) -> torch.Tensor:
@@ -79,10 +76,10 @@ def hold(video: Video, every: int = HOLD_EVERY) -> Video:
     return Video(rgb=video.rgb[index], depth_m=depth)
 
 
-def autoencoder_round_trip(video: Video, autoencoder: torch.nn.Module) -> Video:
+def autoencoder_round_trip(video: Video, autoencoder: torch.nn.Module, near: float, far: float) -> Video:
     """Every frame through ``autoencoder`` (a ``FrameAutoencoder``) and back; depth as relative
-    depth repeated to three channels, decoded as the mean of the three (as the generator does)."""
-    near, far = DEPTH_RANGE_M
+    depth in [near, far] repeated to three channels, decoded as the mean of the three (as the
+    generator does)."""
     with torch.no_grad():
         rgb = torch.from_numpy(video.rgb).permute(0, 3, 1, 2).float() / 255.0
         out = autoencoder(rgb).clamp(0, 1)
@@ -106,10 +103,17 @@ def _keep_first(original: Video, degraded: Video) -> Video:
     return Video(rgb=rgb, depth_m=depth)
 
 
-def _shipped_autoencoder() -> torch.nn.Module:
-    from d2a_bench.generator.checkpoint import SHIPPED_DIR, load_autoencoder
+def _shipped_round_trip() -> Callable[[Video], Video]:
+    """The shipped generator's autoencoder, with the depth range that generator encodes."""
+    from d2a_bench.autoencoder.training_autoencoder import autoencoder_from_weights
+    from d2a_bench.generator.checkpoint import SHIPPED_DIR, read_checkpoint
+    from d2a_bench.generator.configuration_generator import GeneratorConfig
 
-    return load_autoencoder(SHIPPED_DIR / "full.pt")[0]
+    path = SHIPPED_DIR / "full.pt"
+    ckpt = read_checkpoint(path)  # read once: its config and its autoencoder
+    config = GeneratorConfig.from_dict(ckpt["generator_config"])
+    ae = autoencoder_from_weights(ckpt["generator_config"]["autoencoder"], ckpt["autoencoder"], None, path)
+    return lambda video: autoencoder_round_trip(video, ae, config.depth_near_m, config.depth_far_m)
 
 
 DEGRADATIONS: dict[str, str] = {
@@ -128,8 +132,7 @@ def degrader(kind: str) -> Callable[[Video], Video]:
     if kind not in DEGRADATIONS:
         raise InvalidArgumentError(f"unknown degradation {kind!r}; choose one of {', '.join(DEGRADATIONS)}")
     if kind == "autoencoder":
-        ae = _shipped_autoencoder()
-        return lambda video: autoencoder_round_trip(video, ae)
+        return _shipped_round_trip()
     simple: dict[str, Callable[[Video], Video]] = {
         "none": lambda video: video,
         "blur": blur,
@@ -137,9 +140,3 @@ def degrader(kind: str) -> Callable[[Video], Video]:
         "hold": hold,
     }
     return simple[kind]
-
-
-def psnr_db(a: NDArray[np.uint8], b: NDArray[np.uint8]) -> float:
-    """PSNR of two uint8 videos [dB] (how much a degradation changed a video)."""
-    mse = float(np.mean((a.astype(np.float64) - b.astype(np.float64)) ** 2))
-    return float("inf") if mse == 0 else 10 * np.log10(255.0**2 / mse)

@@ -49,30 +49,28 @@ def evaluate(
     """Mean absolute joint error [rad] and gripper accuracy on whole episodes; with ``replays``
     and the episodes' ``env``, also the success rate of replaying that many of them
     (``val_success``: ground-truth video -> policy -> the evaluator's replay)."""
+    from d2a_bench.replay import EVALUATOR_REPLAY, replay
+
     model.eval()
     device = model.joint_mean.device
-    errs, hits = [], []
-    n = data.rgb.shape[0] if episodes is None else min(episodes, data.rgb.shape[0])
+    errs, hits, wins = [], [], []
+    total = data.rgb.shape[0]
+    n = total if episodes is None else min(episodes, total)
     with torch.no_grad():
-        for e in range(n):
+        for e in range(max(n, min(replays, total))):  # one forward pass an episode serves both
             rgb = torch.from_numpy(data.rgb[e : e + 1]).permute(0, 1, 4, 2, 3).float() / 255.0
             depth = torch.from_numpy(data.depth[e : e + 1].astype(np.float32))[:, :, None]
             out = model(rgb.to(device), depth.to(device) if model.config.uses_depth else None)
-            joints = model.joints(out)[0].cpu().numpy()
-            errs.append(np.abs(joints - data.joints[e]).mean(axis=0))
-            hits.append(((model.gripper_logit(out)[0] > 0).cpu().numpy() == (data.gripper[e] > 0.5)).mean())
-    wins = []
-    if replays:
-        from d2a_bench.replay import EVALUATOR_REPLAY, replay
-
-        with torch.no_grad():
-            for e in range(min(replays, data.rgb.shape[0])):
-                rgb = torch.from_numpy(data.rgb[e : e + 1]).permute(0, 1, 4, 2, 3).float() / 255.0
-                depth = torch.from_numpy(data.depth[e : e + 1].astype(np.float32))[:, :, None]
-                out = model(rgb.to(device), depth.to(device) if model.config.uses_depth else None)
-                joints = model.joints(out)[0].cpu().double().numpy()
+            joints = model.joints(out)[0].cpu()
+            if e < n:
+                errs.append(np.abs(joints.numpy() - data.joints[e]).mean(axis=0))
+                hits.append(
+                    ((model.gripper_logit(out)[0] > 0).cpu().numpy() == (data.gripper[e] > 0.5)).mean()
+                )
+            if e < replays:
                 grip = torch.sigmoid(model.gripper_logit(out)[0]).cpu().double().numpy()
-                wins.append(replay(env, data.seeds[e], joints, grip, EVALUATOR_REPLAY).success)
+                outcome = replay(env, data.seeds[e], joints.double().numpy(), grip, EVALUATOR_REPLAY)
+                wins.append(outcome.success)
     model.train()
     per_joint = np.mean(errs, axis=0)
     return {
