@@ -85,7 +85,12 @@ def _train_policy(args: argparse.Namespace) -> int:
     from d2a_bench.policy.configuration_policy import PolicyConfig, TrainConfig
     from d2a_bench.policy.training import train_policy
 
-    asked = (("steps", args.steps), ("ae_steps", args.ae_steps), ("val_replays", args.val_replays))
+    asked = (
+        ("steps", args.steps),
+        ("ae_steps", args.ae_steps),
+        ("val_replays", args.val_replays),
+        ("threads", args.threads),
+    )
     train = TrainConfig(**{k: v for k, v in asked if v is not None})
     state = train_policy(
         Path(args.data),
@@ -93,7 +98,7 @@ def _train_policy(args: argparse.Namespace) -> int:
         args.variant,
         Path(args.val) if args.val else None,
         train,
-        PolicyConfig(variant=args.variant, wrist_from=args.wrist_from),
+        PolicyConfig(variant=args.variant, wrist_from=args.wrist_from, tokens_from=args.tokens_from),
         autoencoder_from=Path(args.autoencoder_from) if args.autoencoder_from else None,
         device=args.device,
     )
@@ -417,6 +422,19 @@ def _parser_train_policy(sub: Subcommands) -> None:
         default="fused",
         help="read the wrist from the fused tokens, the RGB tokens alone (rgbd) or a crop around the hand "
         "(PolicyConfig.wrist_from)",
+    )
+    p.add_argument(
+        "--tokens-from",
+        choices=("latent", "features"),
+        default="latent",
+        help="embed the encoder's latent or its wider features before the bottleneck "
+        "(PolicyConfig.tokens_from)",
+    )
+    p.add_argument(
+        "--threads",
+        type=int,
+        help="torch threads of this process (default: TrainConfig.threads, 2); "
+        "1 lets two trainings share 2 cores",
     )
     _add_device_argument(p, "train-policy")
     p.set_defaults(run=_train_policy)

@@ -286,3 +286,22 @@ def test_a_release_copy_resumes_with_a_fresh_optimizer(small_dataset, tiny_check
     )
     assert state["step"] == 4 and state["fresh_optimizer_at"] == [3]
     assert "fresh optimizer at step(s) [3]" in model_card(out, "cmd")
+
+
+def test_tokens_can_be_read_from_the_features_before_the_bottleneck():
+    """``tokens_from="features"``: the patch embedding reads the encoder's last features, not
+    its latent, and the policy's encoder starts from the autoencoder's layers but for the 1x1 one."""
+    cfg = dataclasses.replace(TINY, variant="rgb", tokens_from="features")
+    model = MultimodalPolicy(cfg)
+    assert model.rgb.patch.in_channels == cfg.autoencoder.widths[-1] != TINY.autoencoder.latent_channels
+    model.init_encoder()
+    assert model.encoder is not None and len(model.encoder) == len(model.autoencoder.encoder) - 1
+    for mine, theirs in zip(model.encoder.parameters(), model.autoencoder.encoder.parameters(), strict=False):
+        assert torch.equal(mine, theirs)
+    with torch.no_grad():
+        out = model(torch.rand(1, 3, 3, 128, 128))
+    assert out.shape == (1, 3, OUTPUTS)
+    with pytest.raises(InvalidArgumentError, match="tokens_from"):
+        dataclasses.replace(TINY, tokens_from="pixels")
+    with pytest.raises(InvalidArgumentError, match="own encoder"):
+        dataclasses.replace(TINY, tokens_from="features", finetune_encoder=False)

@@ -45,6 +45,12 @@ class PolicyConfig:
     of its own regresses: at the autoencoder's 8x compression the hand is about one latent cell,
     and the wrist's validation error stayed at 0.31-0.36 rad from step 250 to 3000 of training
     on 1500 episodes)."""
+    tokens_from: str = "latent"
+    """What the patch embedding reads from the policy's encoder (``finetune_encoder`` only):
+    ``latent`` (its ``latent_channels`` output, as the autoencoder's bottleneck) or ``features``
+    (the ``widths[-1]`` channels before that 1x1 bottleneck, 8x as many numbers at the same
+    16x16 grid). A plain per-frame CNN at full resolution read joints 1-6 to ~0.006 rad
+    (``../shared/DESIGN.md``) where the latent-token policy stayed at 0.008-0.020 rad."""
     crop_px: int = 32
     """Side of the hand crop for ``wrist_from="crop"`` [px of the policy's frames]."""
     depth_near_m: float = 0.85
@@ -54,6 +60,12 @@ class PolicyConfig:
     def __post_init__(self) -> None:
         if self.wrist_from not in ("fused", "rgb", "crop"):
             raise InvalidArgumentError(f"wrist_from is fused, rgb or crop, got {self.wrist_from!r}")
+        if self.tokens_from not in ("latent", "features"):
+            raise InvalidArgumentError(f"tokens_from is latent or features, got {self.tokens_from!r}")
+        if self.tokens_from == "features" and not self.finetune_encoder:
+            raise InvalidArgumentError(
+                "tokens_from='features' needs the policy's own encoder (finetune_encoder)"
+            )
         if self.variant not in VARIANTS:
             raise InvalidArgumentError(
                 f"policy variant must be one of {', '.join(VARIANTS)}, got {self.variant!r}"
@@ -66,6 +78,12 @@ class PolicyConfig:
     @property
     def uses_depth(self) -> bool:
         return self.variant == "rgbd"
+
+    @property
+    def token_channels(self) -> int:
+        """Channels of the encoder output the patch embedding reads (see ``tokens_from``)."""
+        ae = self.autoencoder
+        return ae.widths[-1] if self.tokens_from == "features" else ae.latent_channels
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

@@ -46,7 +46,7 @@ class ModalityEncoder(nn.Module):
     def __init__(self, cfg: PolicyConfig) -> None:
         super().__init__()
         ae = cfg.autoencoder
-        self.patch = nn.Conv2d(ae.latent_channels, cfg.dim, cfg.patch, cfg.patch)
+        self.patch = nn.Conv2d(cfg.token_channels, cfg.dim, cfg.patch, cfg.patch)
         grid = ae.latent_size // cfg.patch
         self.spatial_pos = nn.Parameter(torch.randn(1, grid * grid, cfg.dim) * 0.02)
         self.temporal_pos = nn.Parameter(torch.randn(1, cfg.max_frames, cfg.dim) * 0.02)
@@ -193,6 +193,8 @@ class MultimodalPolicy(nn.Module):
         self.autoencoder = FrameAutoencoder(cfg.autoencoder)
         self.autoencoder.requires_grad_(False)
         self.encoder = FrameAutoencoder(cfg.autoencoder).encoder if cfg.finetune_encoder else None
+        if self.encoder is not None and cfg.tokens_from == "features":  # without the 1x1 bottleneck
+            self.encoder = self.encoder[:-1]
         self.rgb = ModalityEncoder(cfg)
         self.depth = ModalityEncoder(cfg) if cfg.uses_depth else None
         self.rgb_from_depth = nn.ModuleList(CrossAttention(cfg) for _ in range(cfg.cross_layers))
@@ -211,7 +213,7 @@ class MultimodalPolicy(nn.Module):
     def init_encoder(self) -> None:
         """Starts the policy's own encoder from the (trained) autoencoder's."""
         if self.encoder is not None:
-            self.encoder.load_state_dict(self.autoencoder.encoder.state_dict())
+            self.encoder.load_state_dict(self.autoencoder.encoder[: len(self.encoder)].state_dict())
 
     def _latents(self, frames: torch.Tensor) -> torch.Tensor:
         b, t = frames.shape[:2]
