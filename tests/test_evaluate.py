@@ -104,6 +104,10 @@ def test_every_case_succeeding_or_failing_is_reported(first_frame_run, tmp_path)
     assert (tmp_path / "oracle" / "results.png").stat().st_size > 1000
     ff_out, ff = first_frame_run
     assert ff["success_rate"] == 0.0 and "success" not in ff["failure_reasons"]
+    # The judge's joints against the demonstration: small on ground truth, large where nothing moves.
+    assert len(doc["demo_joint_err_rad"]) == 7 and len(doc["cases"][0]["demo_joint_err_rad"]) == 7
+    assert np.mean(doc["demo_joint_err_rad"][:6]) < 0.5 * np.mean(ff["demo_joint_err_rad"][:6])
+    assert "against the case's demonstration" in (tmp_path / "oracle" / "results.md").read_text()
     merge_report([tmp_path / "oracle", ff_out], tmp_path / "report")
     assert (tmp_path / "report" / "report.png").stat().st_size > 1000
 

@@ -194,6 +194,7 @@ def score_case(
     start = time.perf_counter()
     pred = predict(model, video.rgb, video.depth_m if model.config.uses_depth else None)
     record["timing_s"]["policy"] = time.perf_counter() - start
+    record["demo_joint_err_rad"] = demo_joint_error(pred.joints, episode.joints)
 
     start = time.perf_counter()
     outcome = replay(env, seed, pred.joints, pred.gripper, replay_config)
@@ -205,6 +206,18 @@ def score_case(
     record["replay_traj_l1_px"] = trajectory_l1_px(case.trajectory, outcome.object_px)
     record["timing_s"]["metrics"] = time.perf_counter() - start
     return Scored(record, video, outcome)
+
+
+def demo_joint_error(joints: NDArray[np.floating], demo: NDArray[np.floating]) -> list[float] | None:
+    """Mean absolute difference per joint [rad] between the judge's estimates from a method's
+    video and the case's demonstration (the expert's joints), over their common frames.
+
+    On ground-truth video (``oracle``) it is the judge's own error; on a generated video it
+    adds the generator's departure from the demonstration. The wrist as it is (a 180-degree
+    slip counts as pi). None when the lengths differ (then the frames do not pair up)."""
+    if len(joints) != len(demo):
+        return None
+    return [float(v) for v in np.abs(np.asarray(joints) - np.asarray(demo)).mean(axis=0)]
 
 
 def video_metrics(

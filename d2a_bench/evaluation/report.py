@@ -28,6 +28,12 @@ def _mean_of(cases: list[dict[str, Any]], key: str) -> float | None:
     return float(np.mean(values)) if values else None
 
 
+def _per_joint_mean(cases: list[dict[str, Any]]) -> list[float] | None:
+    """The cases' ``demo_joint_err_rad`` averaged joint by joint (see ``case_eval.demo_joint_error``)."""
+    rows = [c["demo_joint_err_rad"] for c in cases if c.get("demo_joint_err_rad") and not c.get("error")]
+    return [float(v) for v in np.mean(rows, axis=0)] if rows else None
+
+
 RUN_FIELDS = ("timing", "timing_s", "compute")
 """Keys of ``results.json`` (top level and per case) that describe the run rather than the method."""
 
@@ -86,6 +92,7 @@ def summarise(
         "success_ci95": [low, high],
         "failure_reasons": dict(sorted(reasons.items())),
         **{key: _mean_of(cases, key) for key in MEAN_FIELDS},
+        "demo_joint_err_rad": _per_joint_mean(cases),
         "consistency_note": (
             None
             if all(_mean_of(cases, k) is not None for k in MEAN_FIELDS[-2:])
@@ -168,6 +175,22 @@ def results_markdown(runs: list[dict[str, Any]]) -> str:
             f"- {r['method_label']}: {reasons}. Wall time {wall} on {workers} "
             f"({t.get('executor', 'local')} executor); per case: {per}.{_computed(r)}"
         )
+    joint_rows = [r for r in runs if r.get("demo_joint_err_rad")]
+    if joint_rows:
+        lines += [
+            "",
+            "The judge's joints against the case's demonstration, mean absolute difference [rad] "
+            "(on ground-truth video, the judge's own error):",
+            "",
+            "| Method | Policy | " + " | ".join(f"q{k}" for k in range(1, 8)) + " |",
+            "|---|---|" + "---|" * 7,
+        ]
+        lines += [
+            f"| {r['method_label']} | {', '.join(r['policies'])} | "
+            + " | ".join(f"{v:.4f}" for v in r["demo_joint_err_rad"])
+            + " |"
+            for r in joint_rows
+        ]
     return "\n".join(lines) + "\n" + _NOTES
 
 

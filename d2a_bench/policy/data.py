@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from d2a_bench.camera import relative_depth
 from d2a_bench.config import DepthConfig
-from d2a_bench.dataset.reader import iter_episodes
+from d2a_bench.dataset.reader import episode_folders, read_episode
 from d2a_bench.errors import DatasetError
 
 
@@ -56,24 +56,40 @@ def load_episodes(
     root: Path, depth: DepthConfig, limit: int | None = None, size: int | None = None
 ) -> EpisodeArrays:
     """Decodes a dataset's successful episodes into arrays, resized to ``size`` when given (a
-    320x320 dataset trains the 128x128 policy as its videos will be read)."""
-    rgb, dep, joints, grip, seeds, hands = [], [], [], [], [], []
-    for ep in iter_episodes(root):
-        hands.append((ep.ee_px / np.array([ep.rgb.shape[2], ep.rgb.shape[1]])).astype(np.float32))
+    320x320 dataset trains the 128x128 policy as its videos will be read).
+
+    The arrays are allocated once, from the first episode's shapes, and filled episode by
+    episode: stacking per-episode arrays held twice the data at the peak, and the freed
+    episodes stayed in the process (12.6 GB resident for 1500 episodes instead of ~6.5).
+    """
+    folders = episode_folders(root)[:limit]
+    if not folders:
+        raise DatasetError(f"{root} holds no successful episodes to train on")
+    arrays: dict[str, NDArray] = {}
+    seeds = []
+    for k, folder in enumerate(folders):
+        ep = read_episode(folder)
         frames, rel = ep.rgb, relative_depth(ep.depth_m, depth)
         if size is not None and frames.shape[1:3] != (size, size):
             frames, rel = resized(frames, rel, size)
-        rgb.append(frames)
-        dep.append(rel.astype(np.float16))
-        joints.append(ep.joints.astype(np.float32))
-        grip.append(ep.gripper.astype(np.float32))
+        row = {
+            "rgb": frames,
+            "depth": rel.astype(np.float16),
+            "joints": ep.joints.astype(np.float32),
+            "gripper": ep.gripper.astype(np.float32),
+            "hand": (ep.ee_px / np.array([ep.rgb.shape[2], ep.rgb.shape[1]])).astype(np.float32),
+        }
+        if not arrays:
+            arrays = {key: np.empty((len(folders), *v.shape), v.dtype) for key, v in row.items()}
+        for key, value in row.items():
+            if value.shape != arrays[key].shape[1:]:
+                raise DatasetError(
+                    f"{folder}: {key} is {value.shape}, the first episode's {arrays[key].shape[1:]}"
+                )
+            arrays[key][k] = value
         seeds.append(ep.seed)
-        if limit is not None and len(seeds) >= limit:
-            break
-    if not seeds:
-        raise DatasetError(f"{root} holds no successful episodes to train on")
     return EpisodeArrays(
-        np.stack(rgb), np.stack(dep), np.stack(joints), np.stack(grip), tuple(seeds), np.stack(hands)
+        arrays["rgb"], arrays["depth"], arrays["joints"], arrays["gripper"], tuple(seeds), arrays["hand"]
     )
 
 
