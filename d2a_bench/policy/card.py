@@ -40,7 +40,11 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         f"- autoencoder steps: {train['ae_steps']} (batch {train['ae_batch']} frames of each modality)",
         f"- policy steps: {state['step']} of {train['steps']} (batch {train['batch']} clips of "
         f"{train['clip_frames']} frames), complete: {state.get('complete', False)}",
-        f"- wall time: {state['wall_s'] / 60:.1f} min on 2 CPU cores; process CPU time "
+        f"- network: wrist from `{cfg.get('wrist_from', 'fused')}`, tokens from "
+        f"`{cfg.get('tokens_from', 'latent')}`, dim {cfg['dim']}, {cfg['spatial_layers']} spatial + "
+        f"{cfg['temporal_layers']} temporal layers",
+        f"- wall time: {state['wall_s'] / 60:.1f} min with {train.get('threads', 2)} torch thread(s) on a "
+        "2-core machine; process CPU time "
         f"{_minutes(state.get('cpu_s'))}",
         f"- computed in: {describe_sittings(state.get('precision'))}",
         *(
