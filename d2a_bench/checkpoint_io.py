@@ -54,3 +54,9 @@ def load_checkpoint(path: Path) -> dict[str, Any]:
     if not isinstance(ckpt, dict):
         raise CheckpointError(f"{path} is not a d2a-bench checkpoint (it holds a {type(ckpt).__name__})")
     return ckpt
+
+
+def half_floats(weights: dict[str, torch.Tensor], keep: tuple[str, ...] = ()) -> dict[str, torch.Tensor]:
+    """A state dict for shipping: floating tensors in float16 (``load_state_dict`` casts them back
+    to the model's float32), those named in ``keep`` and the rest as they are."""
+    return {k: v.half() if v.is_floating_point() and k not in keep else v for k, v in weights.items()}

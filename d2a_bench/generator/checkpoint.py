@@ -12,7 +12,7 @@ from typing import Any
 from d2a_bench.autoencoder.configuration_autoencoder import AutoencoderConfig
 from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.autoencoder.training_autoencoder import AUTOENCODER_SCHEMA, autoencoder_from_weights
-from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
+from d2a_bench.checkpoint_io import half_floats, load_checkpoint, save_checkpoint
 from d2a_bench.errors import CheckpointError, InvalidArgumentError
 from d2a_bench.generator.configuration_generator import GeneratorConfig
 from d2a_bench.generator.variants import VARIANTS
@@ -84,7 +84,7 @@ def export_release(checkpoint: Path, release: Path) -> Path:
     }
     for part in ("model", "autoencoder"):  # a paper-config checkpoint has no autoencoder of its own
         if part in ckpt:
-            keep[part] = {k: v.half() if v.is_floating_point() else v for k, v in ckpt[part].items()}
+            keep[part] = half_floats(ckpt[part])
     release.parent.mkdir(parents=True, exist_ok=True)
     save_checkpoint(release, keep)
     return release

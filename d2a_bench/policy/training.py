@@ -26,7 +26,7 @@ import torch.nn.functional as F
 
 from d2a_bench import distributed
 from d2a_bench.autoencoder.training_autoencoder import AutoencoderSchedule, fit_autoencoder
-from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
+from d2a_bench.checkpoint_io import half_floats, load_checkpoint, save_checkpoint
 from d2a_bench.config import DepthConfig
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.policy.configuration_policy import PolicyConfig, TrainConfig
@@ -303,10 +303,18 @@ def _train(
     return state
 
 
+RELEASE_FLOAT32 = ("joint_mean", "joint_std")
+"""Tensors a release keeps in float32: float16 would move the joints' de-normalisation by up to
+2.4e-4 rad, 5 % of the judge's own error."""
+
+
 def export_release(checkpoint: Path, release: Path) -> Path:
-    """A small copy of a finished checkpoint for shipping: weights, configs and logs, no optimizer."""
+    """A small copy of a checkpoint for shipping: weights in float16 (but :data:`RELEASE_FLOAT32`),
+    configs and logs, no optimizer. Training resumes from it with a fresh optimizer."""
     ckpt = load_checkpoint(checkpoint)
-    keep = ("schema", "policy_config", "train_config", "model", "state", "train_seeds", "val_seeds")
+    keep = ("schema", "policy_config", "train_config", "state", "train_seeds", "val_seeds")
     release.parent.mkdir(parents=True, exist_ok=True)
-    save_checkpoint(release, {k: ckpt[k] for k in keep})
+    save_checkpoint(
+        release, {**{k: ckpt[k] for k in keep}, "model": half_floats(ckpt["model"], RELEASE_FLOAT32)}
+    )
     return release
