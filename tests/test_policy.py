@@ -281,6 +281,15 @@ def test_a_release_copy_resumes_with_a_fresh_optimizer(small_dataset, tiny_check
     from d2a_bench.policy.training import export_release
 
     out = export_release(tiny_checkpoint, tmp_path / "release.pt")
+    # Shipped in float16, but for the joints' de-normalisation; predictions barely move.
+    from d2a_bench.checkpoint_io import load_checkpoint
+
+    weights = load_checkpoint(out)["model"]
+    assert weights["joint_mean"].dtype == torch.float32 and weights["rgb.patch.weight"].dtype == torch.float16
+    video = np.random.default_rng(0).integers(0, 255, (6, 128, 128, 3), dtype=np.uint8)
+    depth = np.full((6, 128, 128), 1.2, np.float32)
+    full, half = (predict(load_policy(p), video, depth) for p in (tiny_checkpoint, out))
+    assert np.abs(full.joints - half.joints).max() < 1e-2 and not np.array_equal(full.joints, half.joints)
     state = train_policy(
         small_dataset, out, "rgbd", None, dataclasses.replace(QUICK, steps=4), TINY, progress=False
     )
