@@ -185,6 +185,9 @@ def test_sign_test_and_pairing():
     p = paired(a, b)
     assert p is not None
     assert (p["seeds"], p["both"], p["only_a"], p["only_b"], p["neither"]) == (4, 0, 2, 0, 2)
+    # One method under two judges: the rows say which judge is which.
+    judged = paired({**a, "policies": ["old.pt"]}, {**b, "method_label": "A", "policies": ["new.pt"]})
+    assert judged is not None and (judged["a"], judged["b"]) == ("A [old.pt]", "A [new.pt]")
 
 
 def test_report_merges_runs(first_frame_run, tmp_path):

@@ -291,9 +291,12 @@ def paired(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any] | None:
     only_a = sum(sa[s] and not sb[s] for s in common)
     only_b = sum(sb[s] and not sa[s] for s in common)
     both = sum(sa[s] and sb[s] for s in common)
+    names = [r["method_label"] for r in (a, b)]
+    if names[0] == names[1]:  # the same method under two judges (or configs): say which is which
+        names = [f"{r['method_label']} [{', '.join(r['policies'])}]" for r in (a, b)]
     return {
-        "a": a["method_label"],
-        "b": b["method_label"],
+        "a": names[0],
+        "b": names[1],
         "seeds": len(common),
         "both": both,
         "only_a": only_a,

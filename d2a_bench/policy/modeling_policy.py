@@ -194,7 +194,7 @@ class MultimodalPolicy(nn.Module):
         self.autoencoder.requires_grad_(False)
         self.encoder = FrameAutoencoder(cfg.autoencoder).encoder if cfg.finetune_encoder else None
         if self.encoder is not None and cfg.tokens_from == "features":  # without the 1x1 bottleneck
-            self.encoder = self.encoder[:-1]
+            self.encoder = nn.Sequential(*list(self.encoder)[:-1])
         self.rgb = ModalityEncoder(cfg)
         self.depth = ModalityEncoder(cfg) if cfg.uses_depth else None
         self.rgb_from_depth = nn.ModuleList(CrossAttention(cfg) for _ in range(cfg.cross_layers))
