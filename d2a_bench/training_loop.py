@@ -84,7 +84,8 @@ def run_steps(
     """Runs ``step`` until ``state["step"]`` reaches ``steps``; what every loop here shares.
 
     Args:
-        state: The run's resumable state (``step``, ``log``, ``wall_s``, ``cpu_s``, ``complete``),
+        state: The run's resumable state (``step``, ``log``, ``wall_s``, ``cpu_s``, ``val_cpu_s``
+            (the part of ``cpu_s`` spent validating), ``complete``),
             updated in place and written by ``checkpoint``.
         step: One optimizer step; returns the value the bar and the log show (already averaged
             over the processes under DDP).
@@ -117,11 +118,16 @@ def run_steps(
         last = n >= steps
         entry: dict[str, Any] = {"step": n, name: running}
         if validate is not None and (last or (val_every and n % val_every == 0)):
+            # Measuring is not training: its CPU time is kept apart (``val_cpu_s``), so that a
+            # run's cost can be told with and without the learning curve it draws.
+            before = time.process_time()
             figures = validate(n)
+            state["val_cpu_s"] = state.get("val_cpu_s", 0.0) + time.process_time() - before
             entry |= figures
             bar.write(f"step {n}: " + ", ".join(f"{k} {v:.4f}" for k, v in figures.items()))
         if len(entry) > 2 or n % checkpoint_every == 0 or last:
-            state["log"].append({**entry, "cpu_s": clocks.cpu_s(), **(extra() if extra else {})})
+            times = {"cpu_s": clocks.cpu_s(), "val_cpu_s": state.get("val_cpu_s", 0.0)}
+            state["log"].append({**entry, **times, **(extra() if extra else {})})
         if n % checkpoint_every == 0 or last:
             clocks.stamp(state)
             if completes_run:

@@ -265,6 +265,7 @@ def test_a_crop_wrist_policy_trains_loads_and_predicts(small_dataset, tmp_path):
     assert state["complete"]
     model = load_policy(out)
     assert model.config.wrist_from == "crop" and model.wrist_crop is not None
+    assert model.config.window == QUICK.clip_frames  # whole videos are read in clips' windows
     data = load_episodes(small_dataset, _depth())
     assert data.hand is not None and data.hand.shape == (*data.joints.shape[:2], 2)
     assert data.hand.min() > 0.0 and data.hand.max() < 1.0
@@ -314,3 +315,34 @@ def test_tokens_can_be_read_from_the_features_before_the_bottleneck():
         dataclasses.replace(TINY, tokens_from="pixels")
     with pytest.raises(InvalidArgumentError, match="own encoder"):
         dataclasses.replace(TINY, tokens_from="features", finetune_encoder=False)
+
+
+@pytest.mark.parametrize("variant", ["rgbd", "rgb"])
+def test_whole_videos_are_read_in_half_overlapping_windows_of_the_clip_length(variant):
+    """``forward_windows``: each frame's output is the mean of the windows that hold it, each
+    window read at its own temporal positions; a video no longer than a window is one pass."""
+    model = MultimodalPolicy(dataclasses.replace(TINY, variant=variant, window=4, wrist_from="crop"))
+    model.eval()
+    rgb, depth = torch.rand(1, 10, 3, 128, 128), torch.rand(1, 10, 1, 128, 128)
+    dep = depth if variant == "rgbd" else None
+    with torch.no_grad():
+        out = model.forward_windows(rgb, dep)
+
+        def window(s: int) -> torch.Tensor:
+            return model(rgb[:, s : s + 4], None if dep is None else dep[:, s : s + 4], torch.tensor([s]))
+
+        w0, w2, w4, w6 = (window(s) for s in (0, 2, 4, 6))  # starts 0, 2, 4 and 6 (ends with the video)
+        assert out.shape == (1, 10, w0.shape[-1])
+        assert torch.allclose(out[:, :2], w0[:, :2], atol=1e-5)
+        assert torch.allclose(out[:, 2:4], (w0[:, 2:] + w2[:, :2]) / 2, atol=1e-5)
+        assert torch.allclose(out[:, 4:6], (w2[:, 2:] + w4[:, :2]) / 2, atol=1e-5)
+        assert torch.allclose(out[:, 6:8], (w4[:, 2:] + w6[:, :2]) / 2, atol=1e-5)
+        assert torch.allclose(out[:, 8:], w6[:, 2:], atol=1e-5)
+        assert not torch.allclose(out, model(rgb, dep), atol=1e-3)  # one pass reads otherwise
+        short = rgb[:, :4], None if dep is None else dep[:, :4]
+        assert torch.equal(model.forward_windows(*short), model(*short))
+    one_pass = MultimodalPolicy(dataclasses.replace(TINY, variant=variant, window=0))
+    with torch.no_grad():
+        assert torch.equal(one_pass.forward_windows(rgb, dep), one_pass(rgb, dep))
+    with pytest.raises(InvalidArgumentError, match="window"):
+        dataclasses.replace(TINY, window=-1)

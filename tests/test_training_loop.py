@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import torch
@@ -36,6 +37,20 @@ def test_checkpoints_logs_and_validates_on_cadence_and_at_the_end():
     assert written == [(2, False), (4, False), (5, True)]
     assert [(e["step"], "val" in e) for e in state["log"]] == [(2, False), (3, True), (4, False), (5, True)]
     assert state["log"][-1]["loss"] == 104.0 and state["complete"] and state["cpu_s"] >= 0
+
+
+def test_validation_cpu_time_is_kept_apart_from_the_runs_total():
+    def busy(n: int) -> dict[str, float]:
+        start = time.process_time()
+        while time.process_time() - start < 0.05:
+            pass
+        return {"val": float(n)}
+
+    state = {"step": 0, "log": []}
+    _run(state, 4, checkpoint_every=2, validate=busy, val_every=2)
+    assert 0.1 <= state["val_cpu_s"] <= state["cpu_s"]
+    first, last = (e["val_cpu_s"] for e in state["log"])
+    assert 0.05 <= first < last == state["val_cpu_s"]
 
 
 def test_a_finished_run_extends_when_asked_for_more_steps_and_is_left_alone_otherwise():

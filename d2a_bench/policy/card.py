@@ -42,10 +42,17 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         f"{train['clip_frames']} frames), complete: {state.get('complete', False)}",
         f"- network: wrist from `{cfg.get('wrist_from', 'fused')}`, tokens from "
         f"`{cfg.get('tokens_from', 'latent')}`, dim {cfg['dim']}, {cfg['spatial_layers']} spatial + "
-        f"{cfg['temporal_layers']} temporal layers",
+        f"{cfg['temporal_layers']} temporal layers; whole videos read "
+        + (f"in windows of {cfg['window']} frames" if cfg.get("window", 8) else "in one pass"),
         f"- wall time: {state['wall_s'] / 60:.1f} min with {train.get('threads', 2)} torch thread(s) on a "
         "2-core machine; process CPU time "
-        f"{_minutes(state.get('cpu_s'))}",
+        f"{_minutes(state.get('cpu_s'))}"
+        + (
+            f", of which validating {_minutes(state['val_cpu_s'])} (training alone "
+            f"{_minutes(state['cpu_s'] - state['val_cpu_s'])})"
+            if state.get("val_cpu_s") is not None and state.get("cpu_s") is not None
+            else ""
+        ),
         f"- computed in: {describe_sittings(state.get('precision'))}",
         *(
             [f"- resumed from a release copy with a fresh optimizer at step(s) {state['fresh_optimizer_at']}"]
@@ -54,7 +61,9 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         ),
         f"- parameters: {params / 1e6:.2f} M",
         "",
-        f"## Validation during training (the first {train['val_episodes']} held-out episodes, whole videos)",
+        f"## Validation during training (the first {train['val_episodes']} held-out episodes, whole videos"
+        # Trained before windowed reading (no "window" recorded): validated in one pass per video.
+        + (", read in one pass)" if "window" not in cfg else ")"),
         "",
         "| step | CPU time [min] | joint MAE [rad] | wrist MAE [rad] | gripper accuracy | replayed |",
         "|---|---|---|---|---|---|",

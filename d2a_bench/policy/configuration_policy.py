@@ -27,6 +27,10 @@ class PolicyConfig:
     temporal_layers: int = 2
     cross_layers: int = 1
     max_frames: int = 64
+    window: int = 8
+    """Frames per window when a whole video is read (``MultimodalPolicy.forward_windows``): the
+    training clip length, which ``train-policy`` sets from ``TrainConfig.clip_frames``; 0 reads
+    a video in one pass (as every judge before issue 27's windows did)."""
     dropout: float = 0.0
     finetune_encoder: bool = True
     """Train the policy's own copy of the autoencoder's encoder, initialised from it.
@@ -72,6 +76,8 @@ class PolicyConfig:
             )
         if self.autoencoder.latent_size % self.patch:
             raise InvalidArgumentError("the latent size must be a multiple of the patch size")
+        if self.window < 0:
+            raise InvalidArgumentError(f"window is a frame count (0: one pass), got {self.window}")
         if self.dim % self.heads:
             raise InvalidArgumentError("dim must be a multiple of heads")
 

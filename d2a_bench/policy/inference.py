@@ -115,7 +115,7 @@ def predict(model: MultimodalPolicy, rgb: Any, depth_m: Any = None) -> JointPred
         if d is not None:
             d = F.interpolate(d[0], size=(size, size), mode="bilinear", align_corners=False)[None]
     with torch.no_grad():
-        out = model(x, d)
+        out = model.forward_windows(x, d)
     return JointPrediction(
         joints=model.joints(out)[0].double().numpy(),
         gripper=torch.sigmoid(model.gripper_logit(out)[0]).double().numpy(),

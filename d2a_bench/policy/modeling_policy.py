@@ -236,14 +236,61 @@ class MultimodalPolicy(nn.Module):
         position, inference the policy's own estimate, the default)."""
         if t0 is None:
             t0 = torch.zeros(rgb.shape[0], dtype=torch.long)
+        return self._read(rgb, *self._encode(rgb, depth), t0, hand)
+
+    def forward_windows(self, rgb: torch.Tensor, depth: torch.Tensor | None = None) -> torch.Tensor:
+        """Whole videos read as the policy was trained to read them: in windows of
+        ``config.window`` frames (the training clip length), each at its own temporal positions,
+        overlapping by half (the last one ends with the video), their outputs averaged frame by
+        frame. The frames are encoded once. Inputs and output as :meth:`forward`'s.
+
+        One pass over a whole 48-frame video asks the temporal attention for something it never
+        saw in training: on 40 validation episodes the windows cut the error of joints 1-6 by
+        1.2-3.3x (docs/judge.md, "Reading in windows")."""
+        b, t = rgb.shape[:2]
+        w = self.config.window
+        if w <= 0 or t <= w:
+            return self(rgb, depth)
+        latents = self._encode(rgb, depth)
+        total: torch.Tensor | None = None
+        count = torch.zeros(1, t, 1, device=rgb.device)
+        for s in sorted(set(range(0, t - w + 1, max(1, w // 2))) | {t - w}):
+            part = slice(s, s + w)
+            t0 = torch.full((b,), s, dtype=torch.long, device=rgb.device)
+            z_rgb, z_depth = latents[0][:, part], None if latents[1] is None else latents[1][:, part]
+            out = self._read(rgb[:, part], z_rgb, z_depth, t0, None)
+            if total is None:
+                total = torch.zeros(b, t, out.shape[-1], dtype=out.dtype, device=out.device)
+            total[:, part] += out
+            count[:, part] += 1
+        assert total is not None
+        return total / count
+
+    def _encode(
+        self, rgb: torch.Tensor, depth: torch.Tensor | None
+    ) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The frames' latents (or encoder features): RGB, and depth for ``rgbd``."""
+        if self.depth is None:
+            return self._latents(rgb), None
+        if depth is None:
+            raise ValueError("the rgbd policy needs a depth video")
+        return self._latents(rgb), self._latents(depth.expand(-1, -1, 3, -1, -1))
+
+    def _read(
+        self,
+        rgb: torch.Tensor,
+        z_rgb: torch.Tensor,
+        z_depth: torch.Tensor | None,
+        t0: torch.Tensor,
+        hand: torch.Tensor | None,
+    ) -> torch.Tensor:
+        """Everything after the encoder, on one clip: tokens, attention, the heads."""
         if int(t0.max()) + rgb.shape[1] > self.config.max_frames:
             raise ValueError(f"the policy handles at most {self.config.max_frames} frames")
-        a = self.rgb(self._latents(rgb), t0)
+        a = self.rgb(z_rgb, t0)
         rgb_tokens = a
-        if self.depth is not None:
-            if depth is None:
-                raise ValueError("the rgbd policy needs a depth video")
-            b = self.depth(self._latents(depth.expand(-1, -1, 3, -1, -1)), t0)
+        if self.depth is not None and z_depth is not None:
+            b = self.depth(z_depth, t0)
             for to_a, to_b in zip(self.rgb_from_depth, self.depth_from_rgb, strict=True):
                 a, b = to_a(a, b), to_b(b, a)
             a = a + b

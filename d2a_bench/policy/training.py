@@ -60,7 +60,7 @@ def evaluate(
         for e in range(max(n, min(replays, total))):  # one forward pass an episode serves both
             rgb = torch.from_numpy(data.rgb[e : e + 1]).permute(0, 1, 4, 2, 3).float() / 255.0
             depth = torch.from_numpy(data.depth[e : e + 1].astype(np.float32))[:, :, None]
-            out = model(rgb.to(device), depth.to(device) if model.config.uses_depth else None)
+            out = model.forward_windows(rgb.to(device), depth.to(device) if model.config.uses_depth else None)
             joints = model.joints(out)[0].cpu()
             if e < n:
                 errs.append(np.abs(joints.numpy() - data.joints[e]).mean(axis=0))
@@ -163,6 +163,8 @@ def _train(
     val = load_episodes(Path(val_dir), depth, size=size) if val_dir else None
     if data.rgb.shape[1] > cfg.max_frames:  # the temporal positions cover the dataset's videos
         cfg = PolicyConfig.from_dict({**cfg.to_dict(), "max_frames": int(data.rgb.shape[1])})
+    # Whole videos are read in windows of the clips it trains on (MultimodalPolicy.forward_windows).
+    cfg = PolicyConfig.from_dict({**cfg.to_dict(), "window": train.clip_frames})
     if set(val.seeds if val else ()) & set(data.seeds):
         raise InvalidArgumentError("the validation dataset shares seeds with the training dataset")
 
