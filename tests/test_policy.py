@@ -338,6 +338,10 @@ def test_whole_videos_are_read_in_half_overlapping_windows_of_the_clip_length(va
         assert torch.allclose(out[:, 4:6], (w2[:, 2:] + w4[:, :2]) / 2, atol=1e-5)
         assert torch.allclose(out[:, 6:8], (w4[:, 2:] + w6[:, :2]) / 2, atol=1e-5)
         assert torch.allclose(out[:, 8:], w6[:, 2:], atol=1e-5)
+        apart = model.forward_windows(rgb, dep, window=4, stride=4)  # starts 0, 4 and 6
+        assert torch.allclose(apart[:, :4], w0, atol=1e-5)
+        assert torch.allclose(apart[:, 4:6], w4[:, :2], atol=1e-5)
+        assert torch.allclose(apart[:, 6:8], (w4[:, 2:] + w6[:, :2]) / 2, atol=1e-5)
         assert not torch.allclose(out, model(rgb, dep), atol=1e-3)  # one pass reads otherwise
         short = rgb[:, :4], None if dep is None else dep[:, :4]
         assert torch.equal(model.forward_windows(*short), model(*short))

@@ -238,23 +238,34 @@ class MultimodalPolicy(nn.Module):
             t0 = torch.zeros(rgb.shape[0], dtype=torch.long)
         return self._read(rgb, *self._encode(rgb, depth), t0, hand)
 
-    def forward_windows(self, rgb: torch.Tensor, depth: torch.Tensor | None = None) -> torch.Tensor:
+    def forward_windows(
+        self,
+        rgb: torch.Tensor,
+        depth: torch.Tensor | None = None,
+        window: int | None = None,
+        stride: int | None = None,
+    ) -> torch.Tensor:
         """Whole videos read as the policy was trained to read them: in windows of
         ``config.window`` frames (the training clip length), each at its own temporal positions,
         overlapping by half (the last one ends with the video), their outputs averaged frame by
-        frame. The frames are encoded once. Inputs and output as :meth:`forward`'s.
+        frame. The frames are encoded once. Inputs and output as :meth:`forward`'s; ``window``
+        (0: one pass) and ``stride`` (default half the window) override the defaults, for
+        measuring them (``benchmarks/bench_judge_reading.py``).
 
         One pass over a whole 48-frame video asks the temporal attention for something it never
         saw in training: on 40 validation episodes the windows cut the error of joints 1-6 by
         1.2-3.3x (docs/judge.md, "Reading in windows")."""
         b, t = rgb.shape[:2]
-        w = self.config.window
+        w = self.config.window if window is None else window
         if w <= 0 or t <= w:
             return self(rgb, depth)
+        hop = max(1, w // 2) if stride is None else stride
+        if hop < 1:
+            raise ValueError(f"the windows' stride is at least 1 frame, got {hop}")
         latents = self._encode(rgb, depth)
         total: torch.Tensor | None = None
         count = torch.zeros(1, t, 1, device=rgb.device)
-        for s in sorted(set(range(0, t - w + 1, max(1, w // 2))) | {t - w}):
+        for s in sorted(set(range(0, t - w + 1, hop)) | {t - w}):
             part = slice(s, s + w)
             t0 = torch.full((b,), s, dtype=torch.long, device=rgb.device)
             z_rgb, z_depth = latents[0][:, part], None if latents[1] is None else latents[1][:, part]
