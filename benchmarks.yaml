@@ -22,8 +22,9 @@ suites:
       # Measured with the judges of issue 27: oracle 10/10 (the judges before it: 8/10), first-frame 0/10.
       oracle: {min_success: 0.9}        # upper bound: ground-truth video
       first-frame: {max_success: 0.1}   # lower bound: nothing moves
-      # The shipped generator (full.pt, the video U-Net). Measured: 8/10 with the judges of issue 27
-      # (the judges before it: 7/10, Wilson 39.7-89.2), trajectory L1 7.90 px, depth PSNR 26.3 dB
+      # The shipped generator (full.pt, the video U-Net). Measured: 9/10 with the judges of issue 27
+      # reading in windows (8/10 in one pass; the judges before it: 7/10, Wilson 39.7-89.2),
+      # trajectory L1 7.90 px, depth PSNR 26.3 dB
       # (bfloat16, AMX); float32 (AVX2), the judges before: the same 7 cases, 8.18 px, 26.3 dB. Ten cases are noisy, so the success floor
       # sits well below (a generator that stops moving the arm scores 0/10); the depth floor
       # catches one that falls back to copying the first frame (15.59 dB on these cases), the
@@ -34,15 +35,16 @@ suites:
     seed: 2000000
     episodes: 100
     methods:
-      # Measured with the judges of issue 27: oracle 100/100 (Wilson 95 % CI 96.3-100; the judges
-      # before it: 95/100), first-frame 0/100, mismatched 0/100 (each case scored with another
-      # scene's ground-truth video).
+      # Measured with the judges of issue 27: oracle 100/100 with either judge (Wilson 95 % CI
+      # 96.3-100; the judges before it: 95/100 RGB-D, 44/100 RGB), first-frame 0/100, mismatched
+      # 0/100 (each case scored with another scene's ground-truth video).
       oracle: {min_success: 0.97}
       first-frame: {max_success: 0.02}
       mismatched: {max_success: 0.02}
-      # The shipped generator: 90/100 (Wilson 82.6-94.5) with the judges of issue 27, trajectory
-      # L1 8.75 px, depth PSNR 26.6 dB (bfloat16, AMX); the judges before it: 88/100 on the same
-      # videos, and 87/100, 8.81 px, 26.6 dB in float32 (AVX2). The floor sits below the interval.
+      # The shipped generator: 91/100 (Wilson 83.8-95.2) with the judges of issue 27, trajectory
+      # L1 8.75 px, depth PSNR 26.6 dB (bfloat16, AMX; float32 on AMX: the same 91 cases); the
+      # judges before it: 88/100 on the same videos, and 87/100, 8.81 px, 26.6 dB in float32
+      # (AVX2). The floor sits below the interval.
       ours: {min_success: 0.8, min_depth_psnr_db: 22.0, max_traj_l1_px: 11.0}
   standard-320:
     env: D2A-PickPlace-320-v0

@@ -298,6 +298,24 @@ def test_a_release_copy_resumes_with_a_fresh_optimizer(small_dataset, tiny_check
     assert "fresh optimizer at step(s) [3]" in model_card(out, "cmd")
 
 
+def test_a_checkpoint_from_before_the_windows_reads_in_them_and_its_card_says_how_it_validated(
+    tiny_checkpoint, tmp_path
+):
+    """Checkpoints trained before ``PolicyConfig.window`` record none: they load with the default
+    window, and their card says that their training validated each video in one pass."""
+    from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
+    from d2a_bench.policy.card import model_card
+
+    ckpt = load_checkpoint(tiny_checkpoint)
+    ckpt["policy_config"].pop("window")
+    old = tmp_path / "before-windows.pt"
+    save_checkpoint(old, ckpt)
+    assert load_policy(old).config.window == PolicyConfig().window
+    card = model_card(old, "cmd")
+    assert f"read in windows of {PolicyConfig().window} frames" in card and "read in one pass)" in card
+    assert "read in one pass)" not in model_card(tiny_checkpoint, "cmd")
+
+
 def test_tokens_can_be_read_from_the_features_before_the_bottleneck():
     """``tokens_from="features"``: the patch embedding reads the encoder's last features, not
     its latent, and the policy's encoder starts from the autoencoder's layers but for the 1x1 one."""

@@ -43,7 +43,8 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         f"- network: wrist from `{cfg.get('wrist_from', 'fused')}`, tokens from "
         f"`{cfg.get('tokens_from', 'latent')}`, dim {cfg['dim']}, {cfg['spatial_layers']} spatial + "
         f"{cfg['temporal_layers']} temporal layers; whole videos read "
-        + (f"in windows of {cfg['window']} frames" if cfg.get("window", 8) else "in one pass"),
+        # A checkpoint from before the windows records no "window": it reads in the default's.
+        + (f"in windows of {cfg.get('window', 8)} frames" if cfg.get("window", 8) else "in one pass"),
         f"- wall time: {state['wall_s'] / 60:.1f} min with {train.get('threads', 2)} torch thread(s) on a "
         "2-core machine; process CPU time "
         f"{_minutes(state.get('cpu_s'))}"

@@ -254,7 +254,7 @@ class MultimodalPolicy(nn.Module):
 
         One pass over a whole 48-frame video asks the temporal attention for something it never
         saw in training: on 40 validation episodes the windows cut the error of joints 1-6 by
-        1.2-3.3x (docs/judge.md, "Reading in windows")."""
+        1.3-3.5x (docs/judge.md, "Reading in windows")."""
         b, t = rgb.shape[:2]
         w = self.config.window if window is None else window
         if w <= 0 or t <= w:
