@@ -1,14 +1,19 @@
 """What bfloat16 autocast and channels_last buy the tiny generator's U-Net on this CPU.
 
 For each combination: process CPU time and wall time of one training step (a batch of
-the default windows, forward + backward + AdamW) and of one sampling pass over a whole
-video (forward only), with the default config and random inputs. Compare runs by CPU
+the default windows, forward + backward + AdamW), of one sampling pass over a whole
+video (forward only) and of the frame autoencoder's decode of a whole video (its RGB and
+depth frames: after a 1- or 2-pass sampler, the other half of a case's generation), with the
+default config and random inputs. ``--profile K`` adds, for the first dtype (contiguous
+format), the K operators with the most CPU time of their own in each of the three
+(``torch.profiler``), to say where the time goes. Compare runs by CPU
 time; other work on the machine distorts wall time more. The table's heading names the
 CPU's capability and whether it computes bfloat16 natively (AMX or AVX-512 BF16), and
 what ``dtype=auto`` picks on it (``d2a_bench.precision``): without native bfloat16 the
 bfloat16 rows are PyTorch's emulation, several times slower than float32.
 
-    python benchmarks/bench_unet_speed.py [--threads 2] [--repeats 5] [--dtypes float32,bfloat16]
+    python benchmarks/bench_unet_speed.py [--threads 2] [--repeats 5] [--dtypes float32,bfloat16] \
+        [--profile 12]
 """
 
 from __future__ import annotations
@@ -23,10 +28,12 @@ def main() -> None:
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--dtypes", default="float32,bfloat16", help="comma-separated dtypes to time")
+    parser.add_argument("--profile", type=int, default=0, help="show the top K operators of each (0: none)")
     args = parser.parse_args()
 
     import torch
 
+    from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
     from d2a_bench.generator.configuration_generator import GeneratorConfig, GeneratorTrainConfig
     from d2a_bench.generator.unet.modeling_unet import Draw2ActUNet
     from d2a_bench.precision import native_bfloat16, resolve_precision
@@ -52,6 +59,8 @@ def main() -> None:
     opt = torch.optim.AdamW(model.parameters(), lr=1e-4)
     step_in = inputs(train.batch, cfg.train_window)
     sample_in = inputs(1, cfg.frames - 1)
+    autoencoder = FrameAutoencoder(cfg.autoencoder).eval()
+    latents = torch.randn(2 * (cfg.frames - 1), c, size, size)  # a video's RGB and depth frames
 
     def timed(fn: object) -> tuple[float, float]:
         cpu, wall = [], []
@@ -63,26 +72,46 @@ def main() -> None:
                 wall.append(time.perf_counter() - w0)
         return sum(cpu) / len(cpu), sum(wall) / len(wall)
 
+    def runs(precision: Any) -> dict[str, Any]:
+        def step() -> None:
+            with precision.autocast():
+                out = model(**step_in)
+            loss = out.float().pow(2).mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+
+        def sample() -> None:
+            with torch.no_grad(), precision.autocast():
+                model(**sample_in)
+
+        def decode() -> None:
+            with torch.no_grad(), precision.autocast():
+                autoencoder.decode(latents)
+
+        return {"training step": step, "sampling pass": sample, "decode": decode}
+
     rows = []
     for dtype in args.dtypes.split(","):
         precision = resolve_precision(dtype, "cpu")
         for channels_last in (False, True):
             fmt = torch.channels_last if channels_last else torch.contiguous_format
             model.to(memory_format=fmt)  # type: ignore[call-overload]
+            autoencoder.to(memory_format=fmt)  # type: ignore[call-overload]
+            rows.append((dtype, channels_last, *(t for fn in runs(precision).values() for t in timed(fn))))
+    profiles = []
+    if args.profile:
+        from torch.profiler import ProfilerActivity, profile
 
-            def step(precision: Any = precision) -> None:
-                with precision.autocast():
-                    out = model(**step_in)
-                loss = out.float().pow(2).mean()
-                opt.zero_grad()
-                loss.backward()
-                opt.step()
-
-            def sample(precision: Any = precision) -> None:
-                with torch.no_grad(), precision.autocast():
-                    model(**sample_in)
-
-            rows.append((dtype, channels_last, *timed(step), *timed(sample)))
+        dtype = args.dtypes.split(",")[0]
+        model.to(memory_format=torch.contiguous_format)  # type: ignore[call-overload]
+        autoencoder.to(memory_format=torch.contiguous_format)  # type: ignore[call-overload]
+        for name, fn in runs(resolve_precision(dtype, "cpu")).items():
+            fn()  # warm-up
+            with profile(activities=[ProfilerActivity.CPU]) as prof:
+                fn()
+            table = prof.key_averages().table(sort_by="self_cpu_time_total", row_limit=args.profile)
+            profiles.append(f"### {name} ({dtype}, contiguous)\n\n```\n{table}\n```")
     auto = resolve_precision("auto", "cpu")
     print(
         f"\nU-Net {params / 1e6:.2f} M parameters, {args.threads} threads, torch {torch.__version__}, "
@@ -90,10 +119,15 @@ def main() -> None:
         f"{native_bfloat16('cpu')} (dtype=auto picks {auto.dtype}); training step: {train.batch} "
         f"windows of {cfg.train_window} frames; sampling pass: {cfg.frames - 1} frames\n"
     )
-    print("| dtype | channels_last | step CPU [s] | step wall [s] | pass CPU [s] | pass wall [s] |")
-    print("|---|---|---|---|---|---|")
-    for dtype, cl, s_cpu, s_wall, p_cpu, p_wall in rows:
-        print(f"| {dtype} | {cl} | {s_cpu:.2f} | {s_wall:.2f} | {p_cpu:.2f} | {p_wall:.2f} |")
+    print(
+        "| dtype | channels_last | step CPU [s] | step wall [s] | pass CPU [s] | pass wall [s] "
+        "| decode CPU [s] | decode wall [s] |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for dtype, cl, *times in rows:
+        print(f"| {dtype} | {cl} | " + " | ".join(f"{t:.2f}" for t in times) + " |")
+    for text in profiles:
+        print("\n" + text)
 
 
 if __name__ == "__main__":

@@ -279,6 +279,18 @@ def trained(small_dataset, tmp_path_factory):
     return out, state
 
 
+def test_a_video_decodes_in_channels_last_as_in_the_contiguous_layout(trained, case):
+    """``decode_video`` decodes in channels_last for speed; the frames are those of the plain layout."""
+    pipe = load_generator(trained[0])
+    latents = torch.randn(pipe.model.modalities, 4, 3, *(2 * [pipe.config.autoencoder.latent_size]))
+    video = pipe.decode_video(latents, case)
+    mean, std = pipe._stats(0)
+    with torch.no_grad():
+        plain = pipe.autoencoder.decode((latents[0].transpose(0, 1) * std + mean).contiguous())
+    expected = (plain.clamp(0, 1).permute(0, 2, 3, 1).numpy() * 255 + 0.5).astype(np.uint8)
+    assert video.rgb.shape[0] == 4 and np.abs(video.rgb[1:].astype(int) - expected).max() <= 1
+
+
 def test_training_writes_a_loadable_resumable_checkpoint(trained, small_dataset):
     """Two steps, then asking for three resumes from step 2; the checkpoint loads into a pipeline."""
     out, state = trained
