@@ -128,6 +128,7 @@ def _train_generator(args: argparse.Namespace) -> int:
         ("val_every", args.val_every),
         ("batch", args.batch),
         ("dtype", args.dtype),
+        ("ema_decay", args.ema_decay),
     )
     config, train = training_preset(
         args.config,
@@ -456,6 +457,12 @@ def _parser_train_generator(sub: Subcommands) -> None:
     p.add_argument("--ae-steps", type=int, help="autoencoder steps (default: GeneratorTrainConfig.ae_steps)")
     p.add_argument("--val-cases", type=int, help="validation cases sampled (default 4)")
     p.add_argument("--val-every", type=int, help="steps between validations (default 500)")
+    p.add_argument(
+        "--ema-decay",
+        type=float,
+        help="--config tiny: keep a moving average of the denoiser's weights with this decay, "
+        "validated and released in their place (default 0: none)",
+    )
     p.add_argument("--autoencoder-from", help="reuse this checkpoint's autoencoder (skips stage 1)")
     p.add_argument(
         "--pretrained",

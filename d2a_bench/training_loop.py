@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from typing import Any
 
 import torch
@@ -41,6 +42,49 @@ def optimizer_step(
     if clip is not None:
         torch.nn.utils.clip_grad_norm_(clip, 1.0)
     opt.step()
+
+
+class WeightAverage:
+    """An exponential moving average of a model's parameters (float32 copies; buffers are the
+    model's own), its decay warmed up as ``min(decay, (1 + n) / (10 + n))`` after step n, so that
+    the first steps' random weights fade at once. :meth:`applied` puts the average into the model
+    for a while (validation, a release); :meth:`state_dict` is what a checkpoint keeps."""
+
+    def __init__(self, model: torch.nn.Module, decay: float) -> None:
+        if not 0.0 < decay < 1.0:
+            raise ValueError(f"a weight average's decay is in (0, 1), got {decay}")
+        self.decay = decay
+        self.shadow = {k: p.detach().float().clone() for k, p in model.named_parameters()}
+
+    @torch.no_grad()
+    def update(self, model: torch.nn.Module, step: int) -> None:
+        """Folds the model's parameters after optimizer step ``step`` (0-based) into the average."""
+        keep = min(self.decay, (1 + step) / (10 + step))
+        for k, p in model.named_parameters():
+            self.shadow[k].mul_(keep).add_(p.detach().float(), alpha=1.0 - keep)
+
+    @contextmanager
+    def applied(self, model: torch.nn.Module) -> Iterator[None]:
+        """The model holds the average inside the block and its own weights again after it."""
+        params = dict(model.named_parameters())
+        own = {k: p.detach().clone() for k, p in params.items()}
+        with torch.no_grad():
+            for k, p in params.items():
+                p.copy_(self.shadow[k])
+        try:
+            yield
+        finally:
+            with torch.no_grad():
+                for k, p in params.items():
+                    p.copy_(own[k])
+
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        return dict(self.shadow)
+
+    def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
+        if set(state) != set(self.shadow):
+            raise ValueError("the weight average belongs to another network")
+        self.shadow = {k: v.float().clone() for k, v in state.items()}
 
 
 def smoothed(running: float | None, value: float, keep: float = 0.98) -> float:

@@ -305,6 +305,33 @@ def test_training_writes_a_loadable_resumable_checkpoint(trained, small_dataset)
         train_generator(small_dataset, out, small_config("point"), more, progress=False)
 
 
+def test_a_weight_average_is_kept_resumed_and_released(small_dataset, trained, tmp_path):
+    """``ema_decay``: the checkpoint keeps the average beside the weights, a resumed run goes on
+    with it (and refuses to drop it), and the release ships the average, not the last weights."""
+    from d2a_bench.checkpoint_io import load_checkpoint
+
+    out = tmp_path / "ema.pt"
+    train = GeneratorTrainConfig(ae_steps=2, ae_batch=4, steps=2, batch=2, checkpoint_every=1, ema_decay=0.5)
+    ae = trained[0].with_name("gen.autoencoder.pt")
+    train_generator(small_dataset, out, small_config(), train, autoencoder_from=ae, progress=False)
+    ckpt = load_checkpoint(out)
+    assert set(ckpt["ema"]) < set(ckpt["model"]) and "latent_mean" not in ckpt["ema"]  # parameters only
+    name = next(k for k in ckpt["ema"] if not torch.equal(ckpt["ema"][k], ckpt["model"][k]))
+    state = train_generator(
+        small_dataset, out, small_config(), replace(train, steps=3), autoencoder_from=ae, progress=False
+    )
+    assert state["step"] == 3 and not torch.equal(load_checkpoint(out)["ema"][name], ckpt["ema"][name])
+    with pytest.raises(InvalidArgumentError, match="weight average"):
+        plain = replace(train, steps=4, ema_decay=0.0)
+        train_generator(small_dataset, out, small_config(), plain, autoencoder_from=ae, progress=False)
+    shipped = load_checkpoint(export_release(out, tmp_path / "release.pt"))
+    last = load_checkpoint(out)
+    assert torch.allclose(shipped["model"][name].float(), last["ema"][name], atol=1e-2)
+    assert shipped["state"]["released"] == "weight average"
+    with pytest.raises(InvalidArgumentError, match="tiny"):
+        training_preset("paper", ema_decay=0.9)
+
+
 def test_release_checkpoint_samples_like_the_training_one(trained, case, tmp_path):
     """The float16 release loads, and is refused for resuming."""
     out, _ = trained

@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+import pytest
 import torch
 
 from d2a_bench.autoencoder.configuration_autoencoder import AutoencoderConfig
@@ -94,3 +95,28 @@ def test_the_autoencoder_run_resumes_where_it_stopped(tmp_path: Path):
     assert state["step"] == 3 and state["complete"]
     _, state = train_autoencoder(frames, config, AutoencoderSchedule(5, 1e-3, 1, 2), out, progress=False)
     assert asked == [0, 3] and state["step"] == 5 and [e["step"] for e in state["log"]] == [2, 3, 4, 5]
+
+
+def test_a_weight_average_follows_the_parameters_with_its_warmed_up_decay():
+    from d2a_bench.training_loop import WeightAverage
+
+    net = torch.nn.Linear(2, 1)
+    average = WeightAverage(net, 0.9)
+    start = net.weight.detach().clone()
+    with torch.no_grad():
+        net.weight.add_(1.0)
+    average.update(net, 0)  # keep min(0.9, 1/10) = 0.1 of the old average
+    assert torch.allclose(average.shadow["weight"], 0.1 * start + 0.9 * (start + 1.0))
+    for step in range(1, 200):
+        average.update(net, step)
+    assert torch.allclose(average.shadow["weight"], start + 1.0, atol=1e-4)  # it converges to a still model
+    with torch.no_grad():
+        net.weight.add_(5.0)
+    own = net.weight.detach().clone()
+    with average.applied(net):
+        assert torch.allclose(net.weight, start + 1.0, atol=1e-4)
+    assert torch.equal(net.weight, own)  # the model's own weights come back
+    with pytest.raises(ValueError, match="another network"):
+        average.load_state_dict({"other": torch.zeros(1)})
+    with pytest.raises(ValueError, match="decay"):
+        WeightAverage(net, 1.0)

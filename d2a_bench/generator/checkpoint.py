@@ -67,7 +67,8 @@ def read_checkpoint(path: Path) -> dict[str, Any]:
 
 
 def export_release(checkpoint: Path, release: Path) -> Path:
-    """A shippable copy: weights in float16 (loaded back as float32), configs and logs, no optimizer."""
+    """A shippable copy: weights in float16 (loaded back as float32), configs and logs, no optimizer;
+    the weight average in place of the weights when the run kept one (``ema_decay``)."""
     ckpt = read_checkpoint(checkpoint)
     keep: dict[str, Any] = {
         k: ckpt[k]
@@ -82,6 +83,9 @@ def export_release(checkpoint: Path, release: Path) -> Path:
         )
         if k in ckpt
     }
+    if "ema" in ckpt:  # trained with a weight average: it is what ships (the buffers are the model's)
+        ckpt = {**ckpt, "model": {k: ckpt["ema"].get(k, v) for k, v in ckpt["model"].items()}}
+        keep["state"] = {**keep["state"], "released": "weight average"}
     for part in ("model", "autoencoder"):  # a paper-config checkpoint has no autoencoder of its own
         if part in ckpt:
             keep[part] = half_floats(ckpt[part])

@@ -213,6 +213,10 @@ class GeneratorTrainConfig:
     """Loss weight where the target latent differs from the first frame's (what moves), else 1."""
     change_threshold: float = 0.1
     """What "differs" means: a normalised latent value more than this away from the first frame's."""
+    ema_decay: float = 0.0
+    """Keep an exponential moving average of the denoiser's weights with this decay
+    (``training_loop.WeightAverage``; 0: none, the shipped recipe). Validation samples with the
+    average, and ``export_release`` ships it."""
     val_every: int = 500
     checkpoint_every: int = 100
     val_cases: int = 4
@@ -227,6 +231,8 @@ class GeneratorTrainConfig:
         from d2a_bench.precision import check_dtype
 
         check_dtype(self.dtype)
+        if not 0.0 <= self.ema_decay < 1.0:
+            raise InvalidArgumentError(f"ema_decay is in [0, 1) (0: no average), got {self.ema_decay}")
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -291,4 +297,6 @@ def training_preset(
     if object_encoder == "patch-projection":  # the offline stand-in for DINOv2
         config = replace(config, object_encoder="patch-projection", object_dim=64)
     train.pop("ae_steps", None)  # the paper config's VAE comes pretrained
+    if train.get("ema_decay"):
+        raise InvalidArgumentError("--ema-decay is for --config tiny (the U-Net's training loop keeps it)")
     return TrainingPreset(config, paper_train_config(**train))

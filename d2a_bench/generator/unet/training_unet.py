@@ -45,7 +45,7 @@ from d2a_bench.generator.unet.pipeline_unet import (
 )
 from d2a_bench.generator.validation import validator
 from d2a_bench.precision import record_sitting
-from d2a_bench.training_loop import cosine_lr, optimizer_step, run_steps
+from d2a_bench.training_loop import WeightAverage, cosine_lr, optimizer_step, run_steps
 
 
 @dataclass(frozen=True, eq=False)
@@ -247,6 +247,12 @@ def _train(
         model.load_state_dict(resumed["model"])
         opt.load_state_dict(resumed["optimizer"])
         state = resumed["state"]
+    average = WeightAverage(model, train.ema_decay) if train.ema_decay else None
+    if resumed is not None and (average is None) != ("ema" not in resumed):
+        kept = "with" if "ema" in resumed else "without"
+        raise InvalidArgumentError(f"{out} was trained {kept} a weight average (ema_decay); keep it so")
+    if average is not None and resumed is not None:
+        average.load_state_dict(resumed["ema"])
     earlier_bf16 = bool(resumed and resumed["generator_config"].get("bf16"))
     cfg = replace(cfg, bf16=record_sitting(state, precision, earlier_bf16))  # a record, not an order
     pipe.config = cfg
@@ -271,6 +277,7 @@ def _train(
                 "autoencoder": ae.state_dict(),
                 "model": model.state_dict(),
                 "optimizer": opt.state_dict(),
+                **({"ema": average.state_dict()} if average is not None else {}),
                 "state": state,
                 "train_seeds": list(data.seeds),
                 "val_seeds": list(val.seeds) if val else [],
@@ -298,7 +305,18 @@ def _train(
         loss = (weight[t] * per_sample).mean()
         lr = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
         optimizer_step(opt, loss, lr, clip=model.parameters())
+        if average is not None:
+            average.update(model, state["step"])
         return workers.mean(loss.detach())
+
+    validate = validator(pipe, model, val, out.with_name(out.stem + ".samples")) if val is not None else None
+    if validate is not None and average is not None:
+        plain = validate
+
+        def validate(n: int) -> dict[str, float]:  # the average is what ships: validate it
+            assert average is not None
+            with average.applied(model):
+                return plain(n)
 
     run_steps(
         state,
@@ -308,9 +326,7 @@ def _train(
         desc=f"generator {cfg.variant}",
         checkpoint_every=train.checkpoint_every,
         progress=progress,
-        validate=validator(pipe, model, val, out.with_name(out.stem + ".samples"))
-        if val is not None and workers.is_main
-        else None,
+        validate=validate if workers.is_main else None,
         val_every=train.val_every,
     )
     if workers.is_main:
