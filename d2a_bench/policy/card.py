@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from d2a_bench.checkpoint_io import load_checkpoint
+from d2a_bench.policy.configuration_policy import PolicyConfig
 from d2a_bench.precision import describe_sittings
 
 
@@ -30,6 +31,8 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
     state, cfg, train = ckpt["state"], ckpt["policy_config"], ckpt["train_config"]
     params = sum(v.numel() for v in ckpt["model"].values())
     vals = [e for e in state["log"] if "joint_mae_rad" in e]
+    # A checkpoint from before the windows records no "window": it loads with the default's.
+    window = cfg.get("window", PolicyConfig().window)
     lines = [
         f"# Policy checkpoint `{checkpoint.name}` ({cfg['variant']})",
         "",
@@ -43,8 +46,7 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         f"- network: wrist from `{cfg.get('wrist_from', 'fused')}`, tokens from "
         f"`{cfg.get('tokens_from', 'latent')}`, dim {cfg['dim']}, {cfg['spatial_layers']} spatial + "
         f"{cfg['temporal_layers']} temporal layers; whole videos read "
-        # A checkpoint from before the windows records no "window": it reads in the default's.
-        + (f"in windows of {cfg.get('window', 8)} frames" if cfg.get("window", 8) else "in one pass"),
+        + (f"in windows of {window} frames" if window else "in one pass"),
         f"- wall time: {state['wall_s'] / 60:.1f} min with {train.get('threads', 2)} torch thread(s) on a "
         "2-core machine; process CPU time "
         f"{_minutes(state.get('cpu_s'))}"

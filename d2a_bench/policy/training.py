@@ -161,10 +161,10 @@ def _train(
     size = cfg.autoencoder.image_size
     data = load_episodes(Path(data_dir), depth, size=size)
     val = load_episodes(Path(val_dir), depth, size=size) if val_dir else None
-    if data.rgb.shape[1] > cfg.max_frames:  # the temporal positions cover the dataset's videos
-        cfg = PolicyConfig.from_dict({**cfg.to_dict(), "max_frames": int(data.rgb.shape[1])})
-    # Whole videos are read in windows of the clips it trains on (MultimodalPolicy.forward_windows).
-    cfg = PolicyConfig.from_dict({**cfg.to_dict(), "window": train.clip_frames})
+    # The temporal positions cover the dataset's videos, and whole videos are read in windows of
+    # the clips it trains on (MultimodalPolicy.forward_windows).
+    frames = max(cfg.max_frames, int(data.rgb.shape[1]))
+    cfg = PolicyConfig.from_dict({**cfg.to_dict(), "max_frames": frames, "window": train.clip_frames})
     if set(val.seeds if val else ()) & set(data.seeds):
         raise InvalidArgumentError("the validation dataset shares seeds with the training dataset")
 
