@@ -129,6 +129,7 @@ def _train_generator(args: argparse.Namespace) -> int:
         ("batch", args.batch),
         ("dtype", args.dtype),
         ("ema_decay", args.ema_decay),
+        ("object_loss_weight", args.object_loss_weight),
     )
     config, train = training_preset(
         args.config,
@@ -138,6 +139,10 @@ def _train_generator(args: argparse.Namespace) -> int:
         frames=args.frames,
         image_size=args.image_size,
         object_encoder=args.object_encoder,
+        widths=tuple(int(w) for w in args.widths.split(",")) if args.widths else None,
+        blocks=args.blocks,
+        decoder=args.decoder,
+        sample_steps=args.sample_steps,
         **{k: v for k, v in asked if v is not None},
     )
     from d2a_bench.generator.factory import train_generator
@@ -443,6 +448,7 @@ def _parser_train_policy(sub: Subcommands) -> None:
 
 def _parser_train_generator(sub: Subcommands) -> None:
     """Adds ``d2a-bench train-generator`` and its arguments."""
+    from d2a_bench.autoencoder.configuration_autoencoder import DECODERS
     from d2a_bench.generator.variants import VARIANTS
     from d2a_bench.precision import DTYPES
 
@@ -463,7 +469,26 @@ def _parser_train_generator(sub: Subcommands) -> None:
         help="--config tiny: keep a moving average of the denoiser's weights with this decay, "
         "validated and released in their place (default 0: none)",
     )
+    p.add_argument(
+        "--object-loss-weight",
+        type=float,
+        help="extra denoiser loss weight on the object's latent cells (default 0: none)",
+    )
     p.add_argument("--autoencoder-from", help="reuse this checkpoint's autoencoder (skips stage 1)")
+    p.add_argument(
+        "--widths", help="--config tiny: the U-Net's channels a level, comma-separated (default 64,128,192)"
+    )
+    p.add_argument("--blocks", type=int, help="--config tiny: the U-Net's residual blocks a level (2)")
+    p.add_argument(
+        "--decoder",
+        choices=DECODERS,
+        help="--config tiny: the frame autoencoder's last decoder stage (see AutoencoderConfig.decoder)",
+    )
+    p.add_argument(
+        "--sample-steps",
+        type=int,
+        help="--config tiny: sampler passes the generator keeps as its default (validation samples with it)",
+    )
     p.add_argument(
         "--pretrained",
         help="--config paper: the pretrained CogVideoX(-Fun) folder (default $D2A_COGVIDEOX_WEIGHTS)",

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -212,6 +212,24 @@ def test_training_presets_apply_a_commands_choices_and_refuse_the_other_configs(
     assert config.cogvideox is not None and config.cogvideox.image_size == 128 and config.frames == 49
     assert (config.object_encoder, config.object_dim) == ("patch-projection", 64)
     assert train == paper_train_config()
+    config, _ = training_preset("tiny", widths=(32, 64, 128), blocks=1, decoder="subpixel", sample_steps=2)
+    assert (config.unet.widths, config.unet.blocks, config.sample_steps) == ((32, 64, 128), 1, 2)
+    assert config.autoencoder == replace(preset("tiny").autoencoder, decoder="subpixel")
+    with pytest.raises(InvalidArgumentError, match="for --config tiny"):
+        training_preset("paper", pretrained="/w", blocks=1)
+
+
+def test_subpixel_decoder_makes_frames_of_the_same_size_and_old_configs_read_as_upsample():
+    """The pixel-shuffle decoder inverts the same encoder at the same size with fewer weights at
+    full resolution; a config saved before the option reads back as the upsampling decoder."""
+    cfg = preset("tiny").autoencoder
+    sub = FrameAutoencoder(replace(cfg, decoder="subpixel"))
+    x = torch.rand(2, 3, cfg.image_size, cfg.image_size)
+    assert sub(x).shape == x.shape and sub.encode(x).shape == FrameAutoencoder(cfg).encode(x).shape
+    old = {k: v for k, v in asdict(cfg).items() if k != "decoder"}
+    assert AutoencoderConfig.from_dict(old).decoder == "upsample"
+    with pytest.raises(InvalidArgumentError, match="decoder"):
+        replace(cfg, decoder="bilinear")
 
 
 def test_offline_text_encoder_keeps_numbers_near_their_neighbours():
@@ -409,3 +427,18 @@ def test_autoencoder_from_reads_generator_checkpoints_and_checks_the_shape(train
         assert ae.config == SMALL_AE
     with pytest.raises(InvalidArgumentError, match="another shape"):
         load_autoencoder(out, AutoencoderConfig(latent_channels=8, widths=(8, 8, 8)))
+
+
+def test_object_cells_mark_the_latent_cells_the_dilated_mask_touches():
+    """On an 8-cell grid of a 32-pixel frame (4 pixels a cell) a cell is set exactly where one of
+    its pixels is in the object's mask dilated by 2 pixels, and nowhere in a frame without it."""
+    from d2a_bench.generator.data import dilate
+    from d2a_bench.generator.unet.training_unet import object_cells
+
+    mask = np.zeros((1, 2, 32, 32), bool)
+    mask[0, 1, 9:11, 20:22] = True
+    cells = object_cells(mask, 8)
+    assert cells.shape == (1, 2, 8, 8) and not cells[0, 0].any()
+    ys, xs = np.nonzero(dilate(mask[0, 1], 2))
+    assert set(zip(*np.nonzero(cells[0, 1].numpy()), strict=True)) == set(zip(ys // 4, xs // 4, strict=True))
+    assert 4 <= int(cells.sum()) <= 9  # a 6x6-pixel patch spans 2 to 3 cells each way

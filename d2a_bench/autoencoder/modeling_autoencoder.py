@@ -32,10 +32,16 @@ class FrameAutoencoder(nn.Module):
         layers += [_block(cin, cin, 1), nn.Conv2d(cin, config.latent_channels, 1)]
         self.encoder = nn.Sequential(*layers)
         dec: list[nn.Module] = [nn.Conv2d(config.latent_channels, cin, 3, 1, 1), nn.SiLU()]
-        for width in reversed(config.widths):
+        stages = list(reversed(config.widths))
+        if config.decoder == "subpixel":
+            stages = stages[:-1]  # the last one is the pixel shuffle below
+        for width in stages:
             dec += [nn.Upsample(scale_factor=2, mode="nearest"), _block(cin, width, 1)]
             cin = width
-        dec.append(nn.Conv2d(cin, 3, 3, 1, 1))
+        if config.decoder == "subpixel":
+            dec += [nn.Conv2d(cin, 3 * 4, 3, 1, 1), nn.PixelShuffle(2)]
+        else:
+            dec.append(nn.Conv2d(cin, 3, 3, 1, 1))
         self.decoder = nn.Sequential(*dec)
 
     def encode(self, x: torch.Tensor) -> torch.Tensor:

@@ -213,6 +213,9 @@ class GeneratorTrainConfig:
     """Loss weight where the target latent differs from the first frame's (what moves), else 1."""
     change_threshold: float = 0.1
     """What "differs" means: a normalised latent value more than this away from the first frame's."""
+    object_loss_weight: float = 0.0
+    """Extra loss weight on the latent cells the manipulated object covers (0: none, the shipped
+    recipe): the object is a few cells of each frame, and the tracker scores where it is."""
     ema_decay: float = 0.0
     """Keep an exponential moving average of the denoiser's weights with this decay
     (``training_loop.WeightAverage``; 0: none, the shipped recipe). Validation samples with the
@@ -269,6 +272,10 @@ def training_preset(
     frames: int | None = None,
     image_size: int | None = None,
     object_encoder: str = "dinov2",
+    widths: tuple[int, ...] | None = None,
+    blocks: int | None = None,
+    decoder: str | None = None,
+    sample_steps: int | None = None,
     **train: Any,
 ) -> TrainingPreset:
     """The ``tiny`` or ``paper`` preset with a command's choices applied.
@@ -281,11 +288,25 @@ def training_preset(
             square frame side (default the paper's 69 frames at 320x320).
         object_encoder: ``paper``: ``dinov2`` (the paper's) or ``patch-projection`` (the
             offline stand-in, 64 channels).
+        widths, blocks, decoder, sample_steps: ``tiny`` only (refused for ``paper`` when set):
+            the U-Net's channels a level and residual blocks a level, the frame autoencoder's
+            last decoder stage (``AutoencoderConfig.decoder``) and the sampler passes the
+            generator keeps as its default (default the preset's).
         **train: :class:`GeneratorTrainConfig` fields to override (``steps``, ``batch``,
             ``dtype`` ...); the paper config starts from :func:`paper_train_config`.
     """
     config = preset(name, variant, pretrained=pretrained)
+    tiny = {"widths": widths, "blocks": blocks, "decoder": decoder, "sample_steps": sample_steps}
+    if config.cogvideox is not None and any(v is not None for v in tiny.values()):
+        raise InvalidArgumentError("--widths, --blocks, --decoder and --sample-steps are for --config tiny")
     if config.cogvideox is None:
+        unet = replace(config.unet, widths=widths or config.unet.widths, blocks=blocks or config.unet.blocks)
+        config = replace(
+            config,
+            unet=unet,
+            autoencoder=replace(config.autoencoder, decoder=decoder or config.autoencoder.decoder),
+            sample_steps=sample_steps or config.sample_steps,
+        )
         given = {"pretrained": pretrained, "lora_rank": lora_rank, "frames": frames, "image_size": image_size}
         if any(given.values()):
             raise InvalidArgumentError(

@@ -36,7 +36,7 @@ from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA, load_autoencoder, read_resumable
 from d2a_bench.generator.conditioning import case_conditions
 from d2a_bench.generator.configuration_generator import GeneratorConfig, GeneratorTrainConfig
-from d2a_bench.generator.data import VideoSet, frame_batch, load_videos
+from d2a_bench.generator.data import VideoSet, dilate, frame_batch, load_videos
 from d2a_bench.generator.unet.pipeline_unet import (
     Draw2ActPipeline,
     build_denoiser,
@@ -56,6 +56,20 @@ class LatentSet:
     """(E, M, C, T, h, w) normalised latents of frames 1 .. N-1 (M = RGB[, depth])."""
     cond: dict[str, torch.Tensor | None]
     """Reference latents, prompt features and object features (``Draw2ActPipeline.condition_tensors``)."""
+    objects: torch.Tensor
+    """(E, T, h, w) bool: latent cells the manipulated object covers in frames 1 .. N-1."""
+
+
+def object_cells(mask: np.ndarray, latent_size: int) -> torch.Tensor:
+    """(E, N, H, W) object masks -> (E, N, h, w) bool, a latent cell set where any of its pixels
+    (dilated by 2, as the autoencoder's loss weighs them) belongs to the object."""
+    out = []
+    for start in range(0, len(mask), 32):  # in chunks: a float copy of every mask is gigabytes
+        m = torch.from_numpy(dilate(mask[start : start + 32], 2)).float()
+        e, n, h, w = m.shape
+        cells = torch.nn.functional.adaptive_max_pool2d(m.reshape(e * n, 1, h, w), latent_size)
+        out.append(cells.reshape(e, n, latent_size, latent_size) > 0)
+    return torch.cat(out)
 
 
 @torch.no_grad()
@@ -99,7 +113,8 @@ def latent_set(data: VideoSet, pipe: Draw2ActPipeline, progress: bool, set_stats
         k: None if chunks[0][k] is None else torch.cat([c[k] for c in chunks])  # type: ignore[misc]
         for k in chunks[0]
     }
-    return LatentSet((raw - mean) / std, cond)
+    objects = object_cells(data.mask[:, 1:], pipe.config.autoencoder.latent_size)
+    return LatentSet((raw - mean) / std, cond, objects)
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,6 +126,8 @@ class TrainingBatch:
     frames: torch.Tensor
     """(B, T) the frames' indices in 1 .. N-1."""
     cond: dict[str, torch.Tensor | None]
+    objects: torch.Tensor
+    """(B, T, h, w) bool: where the object is in each frame (``LatentSet.objects``)."""
 
 
 def training_batch(lat: LatentSet, cfg: GeneratorConfig, batch: int, gen: torch.Generator) -> TrainingBatch:
@@ -127,7 +144,8 @@ def training_batch(lat: LatentSet, cfg: GeneratorConfig, batch: int, gen: torch.
     if objects is not None:
         objects = torch.stack([objects[k][:, offsets[k]] for k in range(batch)])  # one step a frame
         cond["objects"] = objects.float()
-    return TrainingBatch(x0, offsets + 1, cond)
+    where = torch.stack([lat.objects[i][offsets[k]] for k, i in enumerate(idx.tolist())])
+    return TrainingBatch(x0, offsets + 1, cond, where)
 
 
 def _train_autoencoder(
@@ -301,6 +319,9 @@ def _train(
         # What moves weighs more: most of a frame is the static scene of the first frame.
         moving = (x0 - c["base"][:, :, :, None]).abs().amax((1, 2), keepdim=True) > train.change_threshold
         element = 1.0 + (train.change_weight - 1.0) * moving.float()
+        if train.object_loss_weight:  # the object's cells, a small share of what moves
+            on_object = drawn.objects[mine].to(workers.device)[:, None, None]
+            element = element + train.object_loss_weight * on_object.float()
         per_sample = (element * (pred.float() - x0).pow(2)).flatten(1).mean(1)
         loss = (weight[t] * per_sample).mean()
         lr = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
