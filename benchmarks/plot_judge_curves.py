@@ -19,15 +19,12 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True, help="PNG to write")
     args = parser.parse_args()
 
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from curve_figure import X_LABEL, finish, two_panels
 
     from d2a_bench.checkpoint_io import load_checkpoint
     from d2a_bench.policy.inference import resolve_policy
 
-    fig, (ax_s, ax_j) = plt.subplots(1, 2, figsize=(10, 3.8))
+    fig, ax_s, ax_j = two_panels()
     print("| judge | step | CPU [min] | joints 1-6 MAE [rad] | wrist MAE [rad] | replayed |")
     print("|---|---|---|---|---|---|")
     for name in args.policy:
@@ -44,19 +41,10 @@ def main() -> None:
         if all("val_success" in e for e in vals):
             ax_s.plot(cpu, [100 * e["val_success"] for e in vals], marker="o", label=label)
         ax_j.plot(cpu, arm, marker="o", label=label)
-    ax_s.set(
-        xlabel="training process CPU time [min]", ylabel="held-out replays succeeding [%]", ylim=(0, 102)
-    )
-    ax_j.set(
-        xlabel="training process CPU time [min]", ylabel="joints 1-6 mean abs. error [rad]", yscale="log"
-    )
-    for ax in (ax_s, ax_j):
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.tight_layout()
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.out, dpi=110)
-    print(f"\nwrote {args.out}")
+    ax_s.set(xlabel=X_LABEL, ylabel="held-out replays succeeding [%]", ylim=(0, 102))
+    ax_j.set(xlabel=X_LABEL, ylabel="joints 1-6 mean abs. error [rad]", yscale="log")
+    print()
+    finish(fig, (ax_s, ax_j), args.out)
 
 
 if __name__ == "__main__":

@@ -130,6 +130,7 @@ def _train_generator(args: argparse.Namespace) -> int:
         ("dtype", args.dtype),
         ("ema_decay", args.ema_decay),
         ("object_loss_weight", args.object_loss_weight),
+        ("sampler_timesteps", args.sampler_timesteps or None),
     )
     config, train = training_preset(
         args.config,
@@ -473,6 +474,11 @@ def _parser_train_generator(sub: Subcommands) -> None:
         "--object-loss-weight",
         type=float,
         help="extra denoiser loss weight on the object's latent cells (default 0: none)",
+    )
+    p.add_argument(
+        "--sampler-timesteps",
+        action="store_true",
+        help="train only at the timesteps its --sample-steps passes visit (default: drawn by timestep_bias)",
     )
     p.add_argument("--autoencoder-from", help="reuse this checkpoint's autoencoder (skips stage 1)")
     p.add_argument(

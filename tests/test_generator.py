@@ -184,6 +184,26 @@ def test_object_fusion_changes_nothing_where_there_are_no_features():
     assert not torch.allclose(fusion(h, torch.randn(3, 8, 4, 4)), h)
 
 
+@pytest.mark.parametrize("channels_last", [False, True])
+def test_object_fusion_on_the_active_positions_is_the_dense_formula(channels_last):
+    """Fusing only where the features are not zero gives the paper's block applied everywhere, with
+    its gradients; positions without features keep their values bit for bit."""
+    fusion = ObjectFusion(8, 16)
+    torch.nn.init.normal_(fusion.fusion.norm.bias)  # a LayerNorm bias would show on zero features
+    h = torch.randn(3, 16, 5, 5, requires_grad=True)
+    y = torch.zeros(3, 8, 5, 5)
+    y[0, :, 1, 2], y[2, :, 4, 0], y[2, :, 4, 1] = torch.randn(3, 8).unbind(0)
+    x = h.contiguous(memory_format=torch.channels_last) if channels_last else h
+    sparse = fusion(x, y)
+    dense = fusion.fusion(h.permute(0, 2, 3, 1), fusion.proj(y).permute(0, 2, 3, 1)).permute(0, 3, 1, 2)
+    assert torch.allclose(sparse, dense, atol=1e-6)
+    away = y.abs().amax(1, keepdim=True).expand_as(h) == 0
+    assert torch.equal(sparse[away], h[away]) and not torch.equal(sparse[~away], h[~away])
+    (grad_sparse,) = torch.autograd.grad(sparse.square().sum(), fusion.fusion.gate.weight)
+    (grad_dense,) = torch.autograd.grad(dense.square().sum(), fusion.fusion.gate.weight)
+    assert torch.allclose(grad_sparse, grad_dense, atol=1e-5)
+
+
 def test_paper_preset_is_the_papers_shape_on_a_pretrained_cogvideox():
     """--config paper: 69 frames at 320x320 on the pretrained CogVideoX, DINOv2 and its own T5; the
     removed DiT's checkpoints are refused with what to do."""
@@ -307,6 +327,21 @@ def test_a_video_decodes_in_channels_last_as_in_the_contiguous_layout(trained, c
         plain = pipe.autoencoder.decode((latents[0].transpose(0, 1) * std + mean).contiguous())
     expected = (plain.clamp(0, 1).permute(0, 2, 3, 1).numpy() * 255 + 0.5).astype(np.uint8)
     assert video.rgb.shape[0] == 4 and np.abs(video.rgb[1:].astype(int) - expected).max() <= 1
+
+
+def test_a_video_decodes_in_bfloat16_within_a_few_levels_of_float32(trained, case):
+    """Under ``dtype=bfloat16`` the decoder runs in bfloat16 too; the frames stay near float32's (the
+    shipped decoder: within 2 levels of 255; this barely trained one on random latents: 8, mean 1/2)."""
+    frames = []
+    for dtype in ("float32", "bfloat16"):
+        pipe = load_generator(trained[0], dtype=dtype)
+        size = pipe.config.autoencoder.latent_size
+        latents = torch.randn(
+            pipe.model.modalities, 4, 3, size, size, generator=torch.Generator().manual_seed(0)
+        )
+        frames.append(pipe.decode_video(latents, case).rgb.astype(int))
+    diff = np.abs(frames[0] - frames[1])
+    assert pipe.precision.dtype == "bfloat16" and diff.max() <= 8 and diff.mean() <= 0.5
 
 
 def test_training_writes_a_loadable_resumable_checkpoint(trained, small_dataset):
@@ -442,3 +477,16 @@ def test_object_cells_mark_the_latent_cells_the_dilated_mask_touches():
     ys, xs = np.nonzero(dilate(mask[0, 1], 2))
     assert set(zip(*np.nonzero(cells[0, 1].numpy()), strict=True)) == set(zip(ys // 4, xs // 4, strict=True))
     assert 4 <= int(cells.sum()) <= 9  # a 6x6-pixel patch spans 2 to 3 cells each way
+
+
+def test_sampler_timesteps_train_only_where_the_sampler_steps():
+    """``sampler_timesteps``: the training timesteps are the sampler's own for the config's passes."""
+    from d2a_bench.generator.unet.training_unet import timestep_sampler
+
+    draw = timestep_sampler(
+        GeneratorTrainConfig(sampler_timesteps=True), 1000, replace(preset("tiny"), sample_steps=2)
+    )
+    drawn = draw(400, torch.Generator().manual_seed(0))
+    assert set(drawn.tolist()) == {999, 500}
+    spread = timestep_sampler(GeneratorTrainConfig(), 1000)(400, torch.Generator().manual_seed(0))
+    assert len(set(spread.tolist())) > 100

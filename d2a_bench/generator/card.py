@@ -26,20 +26,29 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         f"- command: `{command}`",
         f"- training episodes: {len(ckpt['train_seeds'])} (seeds {seed_ranges(ckpt['train_seeds'])})",
         f"- validation cases (held out): {len(ckpt['val_seeds'])} (seeds {seed_ranges(ckpt['val_seeds'])})",
-        f"- autoencoder: {ae.get('step', '?')} steps (batch {train['ae_batch']} frames, half of them depth), "
-        f"{ae.get('wall_s', 0) / 60:.1f} min, L1 {ae_log.get('l1', float('nan')):.4f}, "
+        f"- autoencoder: {ae.get('step', '?')} steps (batch {train['ae_batch']} frames, half of them depth, "
+        f"object pixels x{1 + train.get('object_weight', 0):g}), "
+        f"{cfg['autoencoder'].get('decoder', 'upsample')} decoder, {ae.get('wall_s', 0) / 60:.1f} min"
+        + (f" ({ae_log['cpu_s'] / 60:.1f} CPU-min)" if ae_log.get("cpu_s") else "")
+        + f", L1 {ae_log.get('l1', float('nan')):.4f}, "
         f"on the object {ae_log.get('object_l1', float('nan')):.4f}"
         + (f"; reused from `{ae['from']}`" if "from" in ae else ""),
         f"- denoiser steps: {state['step']} of {train['steps']} (batch {train['batch']} videos), "
         f"complete: {state.get('complete', False)}",
-        f"- denoiser wall time: {state['wall_s'] / 60:.1f} min on 2 CPU cores"
-        + (f" ({state['cpu_s'] / 60:.0f} CPU-min)" if state.get("cpu_s") else ""),
+        f"- denoiser wall time: {state['wall_s'] / 60:.1f} min on 2 CPU cores{_cpu(state)}",
+        *(
+            [f"- weight average: decay {train['ema_decay']:g}, released in place of the weights"]
+            if train.get("ema_decay")
+            else []
+        ),
         f"- denoiser computed in: {_precision(state, cfg)}",
         f"- parameters: denoiser {params / 1e6:.2f} M, autoencoder {ae_params / 1e6:.2f} M",
         f"- {_backbone(cfg)}, {cfg['sample_steps']} sampler steps",
         f"- objective: x0 prediction, weight min(SNR + 1, {train['min_snr_gamma']:g}), timesteps drawn "
         f"with density t^{train.get('timestep_bias', 0):g}, x{train.get('change_weight', 1):g} where the "
-        f"target moves; noise shared across frames: {cfg.get('noise_sharing', 0):g}",
+        f"target moves"
+        + (f", x{1 + train['object_loss_weight']:g} on the object" if train.get("object_loss_weight") else "")
+        + f"; noise shared across frames: {cfg.get('noise_sharing', 0):g}",
         "",
         "## Validation during training (held-out cases, sampled)",
         "",
@@ -79,6 +88,14 @@ def _precision(state: dict[str, Any], cfg: dict[str, Any]) -> str:
         return describe_sittings(state["precision"])
     ordered = "bfloat16 autocast" if cfg.get("bf16") else "float32"
     return f"{ordered} (its config's order; trained before d2a-bench recorded the dtype and CPU)"
+
+
+def _cpu(state: dict[str, Any]) -> str:
+    """`` (N CPU-min, of which validating M)`` as far as the run recorded them."""
+    if not state.get("cpu_s"):
+        return ""
+    validating = f", of which validating {state['val_cpu_s'] / 60:.1f}" if state.get("val_cpu_s") else ""
+    return f" ({state['cpu_s'] / 60:.0f} CPU-min{validating})"
 
 
 def _minutes(seconds: float | None) -> str:

@@ -209,6 +209,11 @@ class GeneratorTrainConfig:
     timestep_bias: float = 1.0
     """Timesteps are drawn with density proportional to ``t ** timestep_bias`` (0: uniform); high
     noise is where a few-step sampler decides the motion, and where x0 prediction is a regression."""
+    sampler_timesteps: bool = False
+    """Train only at the timesteps the generator's sampler visits (``GeneratorConfig.sample_steps``
+    passes; 999 and 500 for 2) instead of drawing them by ``timestep_bias``: a model sampled in a
+    fixed few passes never sees the others. Sampling it with other steps then goes out of its
+    training (issue 28)."""
     change_weight: float = 5.0
     """Loss weight where the target latent differs from the first frame's (what moves), else 1."""
     change_threshold: float = 0.1

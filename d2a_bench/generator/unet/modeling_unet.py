@@ -63,7 +63,12 @@ class ResBlock(nn.Module):
 
 
 class ObjectFusion(nn.Module):
-    """The fusion block on feature maps: object features projected (no bias) to the level's width."""
+    """The fusion block on feature maps: object features projected (no bias) to the level's width.
+
+    Computed only at the positions whose object features are not all zero: elsewhere (the
+    reference frame, everywhere away from the object: all but about 0.4 % of a frame's cells)
+    the block changes nothing, exactly, so the dense computation was 15 % of a sampling pass
+    spent on adding zeros (issue 28)."""
 
     def __init__(self, object_dim: int, width: int) -> None:
         super().__init__()
@@ -72,8 +77,17 @@ class ObjectFusion(nn.Module):
 
     def forward(self, h: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
         """h (BF, C, H, W), y (BF, object_dim, H, W) -> (BF, C, H, W)."""
-        out = self.fusion(h.permute(0, 2, 3, 1), self.proj(y).permute(0, 2, 3, 1))
-        return out.permute(0, 3, 1, 2)
+        bf, c, hh, ww = h.shape
+        frame, position = (y.abs().amax(1).flatten(1) > 0).nonzero(as_tuple=True)
+        if frame.numel() == 0:
+            return h
+        ys = y.flatten(2)[frame, :, position]  # (K, object_dim): the active positions only
+        rows = h.permute(0, 2, 3, 1).reshape(bf * hh * ww, c)  # a view when h is channels_last
+        flat = frame * (hh * ww) + position
+        fused = self.fusion(rows[flat], F.linear(ys, self.proj.weight[:, :, 0, 0]))
+        # The dense sum's dtype (under bfloat16 autocast the LayerNorm's float32 promotes h).
+        rows = rows.to(torch.promote_types(rows.dtype, fused.dtype))
+        return rows.index_copy(0, flat, fused.to(rows.dtype)).reshape(bf, hh, ww, c).permute(0, 3, 1, 2)
 
 
 class SpatialAttention(nn.Module):

@@ -3,10 +3,12 @@
 Sampling uses diffusers' DPM-Solver++ (``DPMSolverMultistepScheduler``) with
 the training noise schedule and ``config.sample_steps`` steps, every frame at
 once. Frame 0 of the output is the case's own first frame (RGB and depth), as
-every method is given it; frames 1 .. N-1 are generated. The denoiser runs
-under bfloat16 autocast where the pipeline's precision says so (``dtype``:
-``auto`` takes bfloat16 only where the device computes it natively, see
-``d2a_bench.precision``); the frame autoencoder always runs in float32.
+every method is given it; frames 1 .. N-1 are generated. The denoiser and the
+frame decoder run under bfloat16 autocast where the pipeline's precision says so
+(``dtype``: ``auto`` takes bfloat16 only where the device computes it natively,
+see ``d2a_bench.precision``); the encoder of the conditions always runs in float32.
+Decoding in bfloat16 on AMX: 0.34x the CPU time of float32 for the subpixel decoder,
+frames within 2 levels of 255 of float32's (mean 0.22; issue 28).
 """
 
 from __future__ import annotations
@@ -177,7 +179,9 @@ class Draw2ActPipeline:
             # channels_last: the same float32 numbers (within 3e-6) at 0.63x the CPU time of the
             # contiguous layout on 48 frames, one thread (benchmarks/bench_unet_speed.py, "decode").
             z = z.to(self.device).contiguous(memory_format=torch.channels_last)
-            frames.append(self.autoencoder.decode(z).clamp(0, 1).cpu())
+            with self.precision.autocast():
+                decoded = self.autoencoder.decode(z)
+            frames.append(decoded.float().clamp(0, 1).cpu())
         rgb = (frames[0].permute(0, 2, 3, 1).numpy() * 255 + 0.5).astype(np.uint8)
         rgb = np.concatenate([case.first_rgb[None], rgb])
         depth = None

@@ -42,6 +42,7 @@ from d2a_bench.generator.unet.pipeline_unet import (
     build_denoiser,
     initial_noise,
     noise_schedule,
+    sampler,
 )
 from d2a_bench.generator.validation import validator
 from d2a_bench.precision import record_sitting
@@ -175,8 +176,23 @@ def _train_autoencoder(
     )
 
 
-def timestep_sampler(train: GeneratorTrainConfig, timesteps: int) -> Any:
-    """Draws timesteps with density proportional to ``t ** train.timestep_bias`` (0: uniform)."""
+def timestep_sampler(
+    train: GeneratorTrainConfig, timesteps: int, config: GeneratorConfig | None = None
+) -> Any:
+    """Draws timesteps with density proportional to ``t ** train.timestep_bias`` (0: uniform), or,
+    with ``train.sampler_timesteps``, uniformly among the ones the generator's own sampler visits
+    (``config.sample_steps`` passes of DPM-Solver++: 999 and 500 for 2)."""
+    if train.sampler_timesteps:
+        if config is None:
+            raise InvalidArgumentError("sampler_timesteps needs the generator config (its sample_steps)")
+        scheduler = sampler(config)
+        scheduler.set_timesteps(config.sample_steps)
+        visited = scheduler.timesteps.long().clone()
+
+        def draw_visited(n: int, gen: torch.Generator) -> torch.Tensor:
+            return visited[torch.randint(0, len(visited), (n,), generator=gen)]
+
+        return draw_visited
 
     def draw(n: int, gen: torch.Generator) -> torch.Tensor:
         u = torch.rand(n, generator=gen)
@@ -281,7 +297,7 @@ def _train(
     alphas = schedule.alphas_cumprod
     snr = alphas / (1 - alphas)
     weight = torch.clamp(snr + 1, max=train.min_snr_gamma).to(workers.device)
-    draw_t = timestep_sampler(train, cfg.train_timesteps)
+    draw_t = timestep_sampler(train, cfg.train_timesteps, cfg)
 
     def checkpoint() -> None:
         if not workers.is_main:

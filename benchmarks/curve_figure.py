@@ -1,0 +1,31 @@
+"""The two-panel learning-curve figure of the ``plot_*_curves.py`` scripts: success on the left,
+joint error on the right, against the training process's CPU minutes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+X_LABEL = "training process CPU time [min]"
+
+
+def two_panels() -> tuple[Any, Any, Any]:
+    """A headless figure and its (success, joint error) axes."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax_s, ax_j) = plt.subplots(1, 2, figsize=(10, 3.8))
+    return fig, ax_s, ax_j
+
+
+def finish(fig: Any, axes: tuple[Any, ...], out: Path) -> None:
+    """Grids and legends on ``axes``, then the PNG at ``out``."""
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    print(f"wrote {out}")
