@@ -13,7 +13,10 @@ what ``dtype=auto`` picks on it (``d2a_bench.precision``): without native bfloat
 bfloat16 rows are PyTorch's emulation, several times slower than float32.
 
     python benchmarks/bench_unet_speed.py [--threads 2] [--repeats 5] [--dtypes float32,bfloat16] \
-        [--profile 12]
+        [--profile 12] [--widths 32,64,128 --blocks 1 --decoder subpixel]
+
+The object features are zero but on 0.4 % of the positions, as a case's (the fusion computes
+only where they are not).
 """
 
 from __future__ import annotations
@@ -29,18 +32,29 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--dtypes", default="float32,bfloat16", help="comma-separated dtypes to time")
     parser.add_argument("--profile", type=int, default=0, help="show the top K operators of each (0: none)")
+    parser.add_argument(
+        "--widths", help="the U-Net's channels a level, comma-separated (default the config's)"
+    )
+    parser.add_argument("--blocks", type=int, help="residual blocks a level (default the config's)")
+    parser.add_argument(
+        "--decoder", help="the frame autoencoder's decoder: upsample or subpixel (default the config's)"
+    )
     args = parser.parse_args()
 
     import torch
 
     from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
-    from d2a_bench.generator.configuration_generator import GeneratorConfig, GeneratorTrainConfig
+    from d2a_bench.generator.configuration_generator import GeneratorTrainConfig, training_preset
     from d2a_bench.generator.unet.modeling_unet import Draw2ActUNet
     from d2a_bench.precision import native_bfloat16, resolve_precision
 
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
-    cfg, train = GeneratorConfig(), GeneratorTrainConfig()
+    widths = tuple(int(w) for w in args.widths.split(",")) if args.widths else None
+    cfg, train = (
+        training_preset("tiny", widths=widths, blocks=args.blocks, decoder=args.decoder).config,
+        GeneratorTrainConfig(),
+    )
     c, size, obj = cfg.autoencoder.latent_channels, cfg.autoencoder.latent_size, cfg.object_dim
 
     def inputs(batch: int, frames: int) -> dict[str, torch.Tensor]:
@@ -50,7 +64,9 @@ def main() -> None:
             "reference": torch.randn(batch, c, size, size),
             "text": torch.randn(batch, 64, cfg.text_dim),
             "text_valid": torch.ones(batch, 64, dtype=torch.bool),
-            "objects": torch.randn(batch, obj, frames, size, size),
+            # As a case's: zero but on the object's few cells (0.4 % of a frame; the fusion skips zeros).
+            "objects": torch.randn(batch, obj, frames, size, size)
+            * (torch.rand(batch, 1, frames, size, size) < 0.004),
             "base": torch.randn(batch, 2, c, size, size),
         }
 
@@ -114,7 +130,8 @@ def main() -> None:
             profiles.append(f"### {name} ({dtype}, contiguous)\n\n```\n{table}\n```")
     auto = resolve_precision("auto", "cpu")
     print(
-        f"\nU-Net {params / 1e6:.2f} M parameters, {args.threads} threads, torch {torch.__version__}, "
+        f"\nU-Net {params / 1e6:.2f} M parameters (widths {cfg.unet.widths}, {cfg.unet.blocks} a level), "
+        f"{cfg.autoencoder.decoder} decoder, {args.threads} threads, torch {torch.__version__}, "
         f"CPU capability {torch.backends.cpu.get_cpu_capability()}, native bfloat16: "
         f"{native_bfloat16('cpu')} (dtype=auto picks {auto.dtype}); training step: {train.batch} "
         f"windows of {cfg.train_window} frames; sampling pass: {cfg.frames - 1} frames\n"

@@ -360,11 +360,23 @@ def test_training_writes_a_loadable_resumable_checkpoint(trained, small_dataset)
 
 def test_a_weight_average_is_kept_resumed_and_released(small_dataset, trained, tmp_path):
     """``ema_decay``: the checkpoint keeps the average beside the weights, a resumed run goes on
-    with it (and refuses to drop it), and the release ships the average, not the last weights."""
+    with it (and refuses to drop it), and the release ships the average, not the last weights;
+    the run also trains at the sampler's timesteps with the object's cells weighted, and the
+    model card says all three."""
     from d2a_bench.checkpoint_io import load_checkpoint
+    from d2a_bench.generator.card import model_card
 
     out = tmp_path / "ema.pt"
-    train = GeneratorTrainConfig(ae_steps=2, ae_batch=4, steps=2, batch=2, checkpoint_every=1, ema_decay=0.5)
+    train = GeneratorTrainConfig(
+        ae_steps=2,
+        ae_batch=4,
+        steps=2,
+        batch=2,
+        checkpoint_every=1,
+        ema_decay=0.5,
+        sampler_timesteps=True,
+        object_loss_weight=2.0,
+    )
     ae = trained[0].with_name("gen.autoencoder.pt")
     train_generator(small_dataset, out, small_config(), train, autoencoder_from=ae, progress=False)
     ckpt = load_checkpoint(out)
@@ -381,6 +393,9 @@ def test_a_weight_average_is_kept_resumed_and_released(small_dataset, trained, t
     last = load_checkpoint(out)
     assert torch.allclose(shipped["model"][name].float(), last["ema"][name], atol=1e-2)
     assert shipped["state"]["released"] == "weight average"
+    card = model_card(tmp_path / "release.pt", "d2a-bench train-generator ...")
+    assert "weight average: decay 0.5" in card and "x3 on the object" in card
+    assert "trained only at the timesteps of its" in card
     with pytest.raises(InvalidArgumentError, match="tiny"):
         training_preset("paper", ema_decay=0.9)
 

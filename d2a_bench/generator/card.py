@@ -44,9 +44,8 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
         f"- denoiser computed in: {_precision(state, cfg)}",
         f"- parameters: denoiser {params / 1e6:.2f} M, autoencoder {ae_params / 1e6:.2f} M",
         f"- {_backbone(cfg)}, {cfg['sample_steps']} sampler steps",
-        f"- objective: x0 prediction, weight min(SNR + 1, {train['min_snr_gamma']:g}), timesteps drawn "
-        f"with density t^{train.get('timestep_bias', 0):g}, x{train.get('change_weight', 1):g} where the "
-        f"target moves"
+        f"- objective: x0 prediction, weight min(SNR + 1, {train['min_snr_gamma']:g}), "
+        f"{_timesteps(train, cfg)}, x{train.get('change_weight', 1):g} where the target moves"
         + (f", x{1 + train['object_loss_weight']:g} on the object" if train.get("object_loss_weight") else "")
         + f"; noise shared across frames: {cfg.get('noise_sharing', 0):g}",
         "",
@@ -75,7 +74,7 @@ def _backbone(cfg: dict[str, Any]) -> str:
         return f"pretrained CogVideoX ({folder}), LoRA rank {c['lora_rank']}"
     u = cfg["unet"]
     return (
-        f"video U-Net: widths {'/'.join(map(str, u['widths']))}, {u['blocks']} residual blocks a level, "
+        f"video U-Net: widths {'/'.join(map(str, u['widths']))}, {u['blocks']} residual block(s) a level, "
         f"temporal attention at levels {u['temporal_levels']} (reach {u['temporal_reach']} frames), "
         f"spatial and prompt attention at levels {u['attention_levels']}, trained on windows of "
         f"{u['train_window']} frames"
@@ -88,6 +87,12 @@ def _precision(state: dict[str, Any], cfg: dict[str, Any]) -> str:
         return describe_sittings(state["precision"])
     ordered = "bfloat16 autocast" if cfg.get("bf16") else "float32"
     return f"{ordered} (its config's order; trained before d2a-bench recorded the dtype and CPU)"
+
+
+def _timesteps(train: dict[str, Any], cfg: dict[str, Any]) -> str:
+    if train.get("sampler_timesteps"):
+        return f"trained only at the timesteps of its {cfg['sample_steps']} sampler passes"
+    return f"timesteps drawn with density t^{train.get('timestep_bias', 0):g}"
 
 
 def _cpu(state: dict[str, Any]) -> str:
