@@ -318,8 +318,9 @@ def trained(small_dataset, tmp_path_factory):
 
 
 def test_a_video_decodes_in_channels_last_as_in_the_contiguous_layout(trained, case):
-    """``decode_video`` decodes in channels_last for speed; the frames are those of the plain layout."""
-    pipe = load_generator(trained[0])
+    """``decode_video`` decodes in channels_last for speed; the frames are those of the plain layout
+    (in float32: under bfloat16 the decoder runs in it too, see the next test)."""
+    pipe = load_generator(trained[0], dtype="float32")
     latents = torch.randn(pipe.model.modalities, 4, 3, *(2 * [pipe.config.autoencoder.latent_size]))
     video = pipe.decode_video(latents, case)
     mean, std = pipe._stats(0)
