@@ -3,8 +3,9 @@
 For each episode of a dataset (use validation episodes, e.g. ``data/val``): every RGB frame
 through the autoencoder of a generator checkpoint (frame 0 kept, as every method is given it),
 then the evaluator's pixel-only tracker on the round trip and on the original video. Prints the
-tracker's found rate and trajectory L1 against the ground-truth mask centres for both, the mean
-absolute colour error on the object's pixels (0-255) and the decode's CPU time a video. A
+tracker's found rate and trajectory L1 for both (the evaluator's ``trajectory_l1_px`` against the
+case's trajectory), the mean absolute colour error on the object's pixels (0-255) and the
+decode's CPU time a video. A
 generator's videos go through this decoder, so its found rate and trajectory error are a
 ceiling for the generator's (``d2a-bench evaluate --method oracle --method-option
 degrade=autoencoder`` scores the same round trip through the whole evaluation).
@@ -34,8 +35,8 @@ def main() -> None:
 
     from d2a_bench.generator.data import load_videos
     from d2a_bench.generator.factory import load_generator
+    from d2a_bench.metrics.scores import trajectory_l1_px
     from d2a_bench.metrics.tracker import track_object
-    from d2a_bench.trajectory import mask_centre
 
     torch.set_num_threads(args.threads)
     print(f"{args.data}, {args.threads} thread(s), CPU capability {torch.backends.cpu.get_cpu_capability()}")
@@ -59,12 +60,10 @@ def main() -> None:
                 decode_s += time.process_time() - start
             trip = (out.permute(0, 2, 3, 1).numpy() * 255 + 0.5).astype(np.uint8)
             trip[0] = video[0]
-            centres = np.array([mask_centre(m) if m.any() else (np.nan, np.nan) for m in mask])
-            seen = ~np.isnan(centres[:, 0])
             for clip, f_out, l_out in ((trip, found, l1), (video, truth_found, truth_l1)):
                 track = track_object(clip, mask[0])
                 f_out.append(track.found.mean())
-                l_out.append(np.abs(track.points[seen] - centres[seen]).sum(1).mean())
+                l_out.append(trajectory_l1_px(data.cases[e].trajectory, track.points))
             on = mask[1:]
             colour.append(np.abs(video[1:][on].astype(float) - trip[1:][on].astype(float)).mean())
         print(

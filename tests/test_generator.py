@@ -500,9 +500,9 @@ def test_sampler_timesteps_train_only_where_the_sampler_steps():
     from d2a_bench.generator.unet.training_unet import timestep_sampler
 
     draw = timestep_sampler(
-        GeneratorTrainConfig(sampler_timesteps=True), 1000, replace(preset("tiny"), sample_steps=2)
+        GeneratorTrainConfig(sampler_timesteps=True), replace(preset("tiny"), sample_steps=2)
     )
     drawn = draw(400, torch.Generator().manual_seed(0))
     assert set(drawn.tolist()) == {999, 500}
-    spread = timestep_sampler(GeneratorTrainConfig(), 1000)(400, torch.Generator().manual_seed(0))
+    spread = timestep_sampler(GeneratorTrainConfig(), preset("tiny"))(400, torch.Generator().manual_seed(0))
     assert len(set(spread.tolist())) > 100

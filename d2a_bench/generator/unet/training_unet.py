@@ -176,15 +176,13 @@ def _train_autoencoder(
     )
 
 
-def timestep_sampler(
-    train: GeneratorTrainConfig, timesteps: int, config: GeneratorConfig | None = None
-) -> Any:
-    """Draws timesteps with density proportional to ``t ** train.timestep_bias`` (0: uniform), or,
-    with ``train.sampler_timesteps``, uniformly among the ones the generator's own sampler visits
-    (``config.sample_steps`` passes of DPM-Solver++: 999 and 500 for 2)."""
+def timestep_sampler(train: GeneratorTrainConfig, config: GeneratorConfig) -> Any:
+    """Draws timesteps in ``0 .. config.train_timesteps - 1`` with density proportional to
+    ``t ** train.timestep_bias`` (0: uniform), or, with ``train.sampler_timesteps``, uniformly
+    among the ones the generator's own sampler visits (``config.sample_steps`` passes of
+    DPM-Solver++: 999 and 500 for 2)."""
+    timesteps = config.train_timesteps
     if train.sampler_timesteps:
-        if config is None:
-            raise InvalidArgumentError("sampler_timesteps needs the generator config (its sample_steps)")
         scheduler = sampler(config)
         scheduler.set_timesteps(config.sample_steps)
         visited = scheduler.timesteps.long().clone()
@@ -297,7 +295,7 @@ def _train(
     alphas = schedule.alphas_cumprod
     snr = alphas / (1 - alphas)
     weight = torch.clamp(snr + 1, max=train.min_snr_gamma).to(workers.device)
-    draw_t = timestep_sampler(train, cfg.train_timesteps, cfg)
+    draw_t = timestep_sampler(train, cfg)
 
     def checkpoint() -> None:
         if not workers.is_main:
