@@ -156,6 +156,7 @@ def _train_generator(args: argparse.Namespace) -> int:
         val_dir=Path(args.val) if args.val else None,
         autoencoder_from=Path(args.autoencoder_from) if args.autoencoder_from else None,
         device=args.device,
+        restart_from=Path(args.restart_from) if args.restart_from else None,
     )
     from d2a_bench.distributed import launched_rank
 
@@ -481,6 +482,11 @@ def _parser_train_generator(sub: Subcommands) -> None:
         help="train only at the timesteps its --sample-steps passes visit (default: drawn by timestep_bias)",
     )
     p.add_argument("--autoencoder-from", help="reuse this checkpoint's autoencoder (skips stage 1)")
+    p.add_argument(
+        "--restart-from",
+        help="--config tiny, when --out does not exist: go on from this release of the same run "
+        "(its weights, step and log) with a fresh optimizer, for a lost resumable checkpoint",
+    )
     p.add_argument(
         "--widths", help="--config tiny: the U-Net's channels a level, comma-separated (default 64,128,192)"
     )

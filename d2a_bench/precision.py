@@ -167,7 +167,7 @@ def record_sitting(state: dict[str, Any], precision: Precision, earlier_bf16: bo
     if not sittings and state["step"] > 0:
         dtype = "bfloat16" if earlier_bf16 else "float32"
         sittings.append({"from_step": 0, "dtype": dtype, "dtype_requested": "the config's bf16"})
-    here = {"from_step": state["step"], **precision.record()}
+    here = {"from_step": state["step"], "cpu_s_before": state.get("cpu_s", 0.0), **precision.record()}
     if sittings and sittings[-1]["from_step"] == state["step"]:
         sittings[-1] = here  # the last sitting stopped before its first step
     else:
@@ -183,5 +183,6 @@ def describe_sittings(sittings: list[dict[str, Any]] | None) -> str:
     return "; ".join(
         f"{s['dtype']} ({s.get('dtype_requested', '?')}) on {s.get('hardware', 'an unrecorded machine')} "
         f"from step {s['from_step']}"
+        + (f" (after {s['cpu_s_before'] / 60:.1f} CPU-min)" if s["from_step"] and "cpu_s_before" in s else "")
         for s in sittings
     )

@@ -400,6 +400,24 @@ def test_a_weight_average_is_kept_resumed_and_released(small_dataset, trained, t
     with pytest.raises(InvalidArgumentError, match="tiny"):
         training_preset("paper", ema_decay=0.9)
 
+    # The resumable checkpoint lost: the release goes on with a fresh optimizer, from its average.
+    again = tmp_path / "again.pt"
+    with pytest.raises(InvalidArgumentError, match="ema_decay"):
+        train_generator(
+            small_dataset, again, small_config(), plain, restart_from=tmp_path / "release.pt", progress=False
+        )
+    with pytest.raises(InvalidArgumentError, match="optimizer"):
+        train_generator(small_dataset, again, small_config(), train, restart_from=out, progress=False)
+    state = train_generator(
+        small_dataset, again, small_config(), replace(train, steps=4), restart_from=tmp_path / "release.pt"
+    )
+    assert state["step"] == 4 and [e["step"] for e in state["log"]][:3] == [1, 2, 3]
+    assert state["restarts"] == [
+        {"step": 3, "from": "release.pt", "weights": "the weight average", "optimizer": "fresh"}
+    ]
+    assert state["precision"][-1]["from_step"] == 3 and state["precision"][-1]["cpu_s_before"] > 0
+    assert "restarted at step 3 from the release `release.pt`" in model_card(again, "cmd")
+
 
 def test_release_checkpoint_samples_like_the_training_one(trained, case, tmp_path):
     """The float16 release loads, and is refused for resuming."""

@@ -42,6 +42,11 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
             else []
         ),
         f"- denoiser computed in: {_precision(state, cfg)}",
+        *[
+            f"- restarted at step {r['step']} from the release `{r['from']}` ({r['weights']}, "
+            f"{r['optimizer']} optimizer): its resumable checkpoint was lost"
+            for r in state.get("restarts", [])
+        ],
         f"- parameters: denoiser {params / 1e6:.2f} M, autoencoder {ae_params / 1e6:.2f} M",
         f"- {_backbone(cfg)}, {cfg['sample_steps']} sampler steps",
         f"- objective: x0 prediction, weight min(SNR + 1, {train['min_snr_gamma']:g}), "

@@ -109,6 +109,28 @@ def read_resumable(out: Path, cfg: GeneratorConfig) -> dict[str, Any] | None:
     return ckpt
 
 
+def restart_from_release(release: Path, cfg: GeneratorConfig) -> dict[str, Any]:
+    """A release made resumable again, for a run whose resumable checkpoint (weights and optimizer)
+    is lost: its float16 weights (the weight average, where the run kept one) become the model's in
+    float32, the optimizer starts afresh, and the state (step, log, CPU time, precision sittings)
+    goes on, the restart noted in ``state["restarts"]`` for the model card.
+
+    Raises:
+        InvalidArgumentError: for a checkpoint of another config, or one that is still resumable.
+    """
+    ckpt = read_checkpoint(release)
+    if GeneratorConfig.from_dict(ckpt["generator_config"]) != cfg:
+        raise InvalidArgumentError(f"{release} was trained with another config or variant than asked")
+    if "optimizer" in ckpt:
+        raise InvalidArgumentError(f"{release} still has its optimizer state: pass it as --out to resume it")
+    state: dict[str, Any] = {k: v for k, v in ckpt["state"].items() if k != "released"}
+    state["complete"] = False
+    restarts: list[dict[str, Any]] = list(state.get("restarts", []))
+    weights = "the weight average" if ckpt["state"].get("released") == "weight average" else "the weights"
+    restarts.append({"step": state["step"], "from": release.name, "weights": weights, "optimizer": "fresh"})
+    return {**ckpt, "state": state | {"restarts": restarts}}  # load_state_dict casts to float32
+
+
 def load_autoencoder(
     path: Path, expected: AutoencoderConfig | None = None
 ) -> tuple[FrameAutoencoder, dict[str, Any]]:

@@ -55,6 +55,7 @@ def train_generator(
     autoencoder_from: Path | None = None,
     progress: bool = True,
     device: str = "auto",
+    restart_from: Path | None = None,
 ) -> dict[str, Any]:
     """Trains (or resumes) the generator checkpoint ``out`` with its backbone's trainer
     (``unet.training_unet`` or ``cogvideox.training_cogvideox``); data-parallel under ``torchrun``.
@@ -69,6 +70,9 @@ def train_generator(
         autoencoder_from: U-Net only: an autoencoder or generator checkpoint whose autoencoder to
             reuse (skips stage 1, which otherwise writes ``<out stem>.autoencoder.pt`` beside ``out``).
         device: ``auto`` (this process's GPU if torch sees one, else the CPU), ``cpu`` or ``cuda``.
+        restart_from: U-Net only: when ``out`` does not exist, a release of the same run
+            (``export_release``) to go on from with a fresh optimizer (the resumable checkpoint
+            lost); its model card says so.
 
     Returns:
         The run's state: steps, wall time and its log of losses and validation figures.
@@ -81,7 +85,9 @@ def train_generator(
             raise InvalidArgumentError(
                 "--config paper uses its pretrained folder's VAE, not --autoencoder-from"
             )
+        if restart_from is not None:
+            raise InvalidArgumentError("--restart-from is for --config tiny; resume --out instead")
         return train_cogvideox(data_dir, out, config, train, val_dir, progress=progress, device=device)
     from d2a_bench.generator.unet.training_unet import train_unet
 
-    return train_unet(data_dir, out, config, train, val_dir, autoencoder_from, progress, device)
+    return train_unet(data_dir, out, config, train, val_dir, autoencoder_from, progress, device, restart_from)

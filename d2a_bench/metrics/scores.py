@@ -113,7 +113,9 @@ def _gaussian_filter(x: NDArray[np.float64], sigma: float = 1.5, radius: int = 5
     k = np.exp(-0.5 * (t / sigma) ** 2)
     k /= k.sum()
     pad = np.pad(x, [(0, 0)] * (x.ndim - 2) + [(radius, radius), (radius, radius)], mode="reflect")
-    rows = sum(k[i] * pad[..., i : i + x.shape[-2], :] for i in range(k.size))
+    rows: NDArray[np.float64] = sum(  # type: ignore[assignment]
+        k[i] * pad[..., i : i + x.shape[-2], :] for i in range(k.size)
+    )
     return sum(k[i] * rows[..., :, i : i + x.shape[-1]] for i in range(k.size))  # type: ignore[return-value]
 
 

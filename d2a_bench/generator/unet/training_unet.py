@@ -33,7 +33,12 @@ from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.autoencoder.training_autoencoder import AutoencoderSchedule, train_autoencoder
 from d2a_bench.checkpoint_io import save_checkpoint
 from d2a_bench.errors import InvalidArgumentError
-from d2a_bench.generator.checkpoint import GENERATOR_SCHEMA, load_autoencoder, read_resumable
+from d2a_bench.generator.checkpoint import (
+    GENERATOR_SCHEMA,
+    load_autoencoder,
+    read_resumable,
+    restart_from_release,
+)
 from d2a_bench.generator.conditioning import case_conditions
 from d2a_bench.generator.configuration_generator import GeneratorConfig, GeneratorTrainConfig
 from d2a_bench.generator.data import VideoSet, dilate, frame_batch, load_videos
@@ -209,13 +214,15 @@ def train_unet(
     autoencoder_from: Path | None = None,
     progress: bool = True,
     device: str = "auto",
+    restart_from: Path | None = None,
 ) -> dict[str, Any]:
     """The tiny config's ``train-generator`` (``generator.factory.train_generator`` documents the
     arguments): stage 1, the frame autoencoder, writes ``<out stem>.autoencoder.pt`` beside ``out``
     (skipped with ``autoencoder_from``); stage 2 trains the denoiser in its latents."""
     workers = distributed.start(device)
     try:
-        return _train(data_dir, out, config, train, val_dir, autoencoder_from, progress, workers)
+        args = (data_dir, out, config, train, val_dir, autoencoder_from, progress, workers, restart_from)
+        return _train(*args)
     finally:
         distributed.stop(workers)
 
@@ -229,6 +236,7 @@ def _train(
     autoencoder_from: Path | None,
     progress: bool,
     workers: distributed.Workers,
+    restart_from: Path | None = None,
 ) -> dict[str, Any]:
     from diffusers import DDPMScheduler
 
@@ -239,6 +247,10 @@ def _train(
     mine = workers.share(train.batch)  # an uneven split fails before any work
     progress = progress and workers.is_main
     resumed = read_resumable(out, cfg)  # before the data: a wrong --out fails fast
+    if resumed is None and restart_from is not None:  # an unfinished --out is resumed, never replaced
+        resumed = restart_from_release(Path(restart_from), cfg)
+        if bool(train.ema_decay) != bool(resumed["train_config"].get("ema_decay")):
+            raise InvalidArgumentError(f"{restart_from} was trained with another ema_decay; keep it so")
     data = load_videos(Path(data_dir), cfg)
     val = load_videos(Path(val_dir), cfg, limit=train.val_cases) if val_dir else None
     if val is not None and set(val.seeds) & set(data.seeds):
@@ -277,13 +289,15 @@ def _train(
     }
     if resumed is not None:
         model.load_state_dict(resumed["model"])
-        opt.load_state_dict(resumed["optimizer"])
+        if "optimizer" in resumed:  # not after a restart from a release
+            opt.load_state_dict(resumed["optimizer"])
         state = resumed["state"]
+    # After a restart from a release the average starts from its weights (the model's, now).
     average = WeightAverage(model, train.ema_decay) if train.ema_decay else None
-    if resumed is not None and (average is None) != ("ema" not in resumed):
+    if resumed is not None and "optimizer" in resumed and (average is None) != ("ema" not in resumed):
         kept = "with" if "ema" in resumed else "without"
         raise InvalidArgumentError(f"{out} was trained {kept} a weight average (ema_decay); keep it so")
-    if average is not None and resumed is not None:
+    if average is not None and resumed is not None and "ema" in resumed:
         average.load_state_dict(resumed["ema"])
     earlier_bf16 = bool(resumed and resumed["generator_config"].get("bf16"))
     cfg = replace(cfg, bf16=record_sitting(state, precision, earlier_bf16))  # a record, not an order
