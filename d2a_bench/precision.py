@@ -29,6 +29,7 @@ import contextlib
 import logging
 import os
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from d2a_bench.errors import InvalidArgumentError
@@ -64,6 +65,29 @@ def _cpu_native_bfloat16() -> bool:
     return any(bool(getattr(torch.cpu, name, lambda: False)()) for name in probes)
 
 
+def _cpu_bfloat16_unit() -> str:
+    """What computes bfloat16 natively on this CPU (``AMX``, ``AVX-512 BF16``), or ``none``:
+    ``cpu_capability`` says ``AVX512`` both for an Intel Xeon with AMX and for an AMD EPYC
+    with AVX-512 BF16 only, whose bfloat16 speeds differ."""
+    import torch
+
+    for name, unit in (("_is_amx_tile_supported", "AMX"), ("_is_avx512_bf16_supported", "AVX-512 BF16")):
+        if bool(getattr(torch.cpu, name, lambda: False)()):
+            return unit
+    return "none"
+
+
+def _cpu_model() -> str:
+    """The CPU's model name as Linux reports it (empty where it does not)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return " ".join(line.partition(":")[2].split())
+    except OSError:
+        pass
+    return ""
+
+
 def native_bfloat16(device: torch.device | str) -> bool:
     """Whether ``device`` computes bfloat16 natively (so autocast to it is a speed-up)."""
     import torch
@@ -83,7 +107,8 @@ def hardware(device: torch.device | str) -> str:
     device = torch.device(device)
     if device.type == "cuda" and torch.cuda.is_available():
         return torch.cuda.get_device_name(device)
-    return f"CPU {cpu_capability()}"
+    model = _cpu_model()
+    return f"CPU {cpu_capability()}, bfloat16 unit: {_cpu_bfloat16_unit()}" + (f", {model}" if model else "")
 
 
 @dataclass(frozen=True)

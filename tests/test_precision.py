@@ -40,7 +40,7 @@ def test_auto_takes_bfloat16_only_where_the_cpu_has_it(cpu_has_bf16, native):
     chosen = resolve_precision("auto", "cpu")
     assert chosen.dtype == ("bfloat16" if native else "float32")
     assert chosen.native_bfloat16 is native and chosen.requested == "auto"
-    assert chosen.record()["hardware"] == f"CPU {cpu_capability()}"
+    assert chosen.record()["hardware"].startswith(f"CPU {cpu_capability()}, bfloat16 unit: ")
 
 
 @pytest.mark.parametrize("native", [False, True])
@@ -136,10 +136,13 @@ def test_training_records_each_sittings_dtype_and_the_cpu(cpu_has_bf16, small_da
     second = torch.load(out, weights_only=False)
     sittings = second["state"]["precision"]
     assert [(s["from_step"], s["dtype"]) for s in sittings] == [(0, "float32"), (1, "bfloat16")]
-    assert all(s["hardware"] == f"CPU {cpu_capability()}" for s in sittings)
+    # The record names the CPU's capability and what computes bfloat16 on it (AMX, AVX-512 BF16, none).
+    assert all(s["hardware"].startswith(f"CPU {cpu_capability()}, bfloat16 unit: ") for s in sittings)
+    assert sittings[1]["cpu_s_before"] == first["state"]["cpu_s"] > 0
     assert second["generator_config"]["bf16"] is True
     card = model_card(out, "d2a-bench train-generator ...")
     assert "float32 (auto)" in card and "bfloat16 (auto)" in card and cpu_capability() in card
+    assert f"from step 1 (after {first['state']['cpu_s'] / 60:.1f} CPU-min)" in card
 
 
 def test_ours_takes_a_dtype_and_results_json_records_it(cpu_has_bf16, checkpoint, tmp_path):
