@@ -164,4 +164,4 @@ def test_ours_takes_a_dtype_and_results_json_records_it(cpu_has_bf16, checkpoint
     assert results["compute"]["method"]["dtype"] == "float32"
     assert results["compute"]["method"]["dtype_requested"] == "float32"
     assert results["compute"]["cpu_capability"] == cpu_capability()
-    assert "Computed in float32 (float32) on a CPU with" in (out / "results.md").read_text()
+    assert "Computed in float32 (float32) on CPU " in (out / "results.md").read_text()

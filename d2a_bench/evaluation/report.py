@@ -202,7 +202,9 @@ def _computed(r: dict[str, Any]) -> str:
         return ""
     method = compute.get("method") or {}
     dtype = f" in {method['dtype']} ({method.get('dtype_requested', '?')})" if "dtype" in method else ""
-    return f" Computed{dtype} on a CPU with {compute.get('cpu_capability', '?')}."
+    # The hardware record names what computes bfloat16 (AMX, AVX-512 BF16) where it was recorded.
+    where = method.get("hardware") or f"CPU {compute.get('cpu_capability', '?')}"
+    return f" Computed{dtype} on {where}."
 
 
 def plot(runs: list[dict[str, Any]], path: Path) -> None:
