@@ -16,7 +16,8 @@ bfloat16 rows are PyTorch's emulation, several times slower than float32.
         [--profile 12] [--widths 32,64,128 --blocks 1 --decoder subpixel]
 
 The object features are zero but on 0.4 % of the positions, as a case's (the fusion computes
-only where they are not).
+only where they are not). Freed memory is kept for reuse as in d2a-bench's own processes
+(``d2a_bench.allocator``); ``D2A_MALLOC=default`` times glibc's default instead.
 """
 
 from __future__ import annotations
@@ -43,11 +44,13 @@ def main() -> None:
 
     import torch
 
+    from d2a_bench.allocator import keep_freed_memory
     from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
     from d2a_bench.generator.configuration_generator import GeneratorTrainConfig, training_preset
     from d2a_bench.generator.unet.modeling_unet import Draw2ActUNet
     from d2a_bench.precision import native_bfloat16, resolve_precision
 
+    kept = keep_freed_memory()  # as the command line and its workers run (D2A_MALLOC=default: not)
     torch.set_num_threads(args.threads)
     torch.manual_seed(0)
     widths = tuple(int(w) for w in args.widths.split(",")) if args.widths else None
@@ -134,7 +137,8 @@ def main() -> None:
         f"{cfg.autoencoder.decoder} decoder, {args.threads} threads, torch {torch.__version__}, "
         f"CPU capability {torch.backends.cpu.get_cpu_capability()}, native bfloat16: "
         f"{native_bfloat16('cpu')} (dtype=auto picks {auto.dtype}); training step: {train.batch} "
-        f"windows of {cfg.train_window} frames; sampling pass: {cfg.frames - 1} frames\n"
+        f"windows of {cfg.train_window} frames; sampling pass: {cfg.frames - 1} frames; freed memory "
+        f"{'kept for reuse' if kept else 'returned to the kernel (glibc default)'} (d2a_bench.allocator)\n"
     )
     print(
         "| dtype | channels_last | step CPU [s] | step wall [s] | pass CPU [s] | pass wall [s] "

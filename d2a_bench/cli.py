@@ -642,6 +642,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if quiet not in sys.warnoptions:
         sys.warnoptions.append(quiet)
     args = build_parser().parse_args(argv)
+    from d2a_bench.allocator import keep_freed_memory
+
+    keep_freed_memory()  # big tensors reuse freed memory instead of page-faulting fresh maps
     run: Callable[[argparse.Namespace], int] = args.run
     try:
         return run(args)

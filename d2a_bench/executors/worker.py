@@ -29,6 +29,9 @@ def _ensure(job: Job) -> None:
         return
     close_worker()
     import d2a_bench  # registers the env ids in a fresh process
+    from d2a_bench.allocator import keep_freed_memory
+
+    keep_freed_memory()  # in every executor's worker (d2a_bench.allocator says why)
     from d2a_bench.experts import PickPlaceExpert
 
     if job.torch_threads is not None:
