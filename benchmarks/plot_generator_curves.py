@@ -7,10 +7,12 @@ cases' replay success and the judge's joint error against the training process's
 ``NAME=LABEL`` names a curve (default: the name). A recipe that trains its own frame
 autoencoder (stage 1 of ``train-generator``) starts its curve at that stage's CPU time, when
 the checkpoint recorded it; a recipe that reused one (``--autoencoder-from``) starts at 0, and
-the table says so. Each validation was scored by the judge shipped when it ran: curves of
-runs from before a judge changed are not comparable point for point (the legend gives each
-run's dates in the cards). Prints the curves as a Markdown table too. CPU minutes are
-comparable only between runs on one kind of CPU (the cards name theirs).
+the table says so; ``--count-autoencoder NAME`` counts a reused stage's recorded CPU time too,
+for a recipe whose autoencoder stage was trained once and shared. Each validation was scored by
+the judge shipped when it ran: curves of runs from before a judge changed are not comparable
+point for point (the legend gives each run's dates in the cards). Prints the curves as a
+Markdown table too. CPU minutes are comparable only between runs on one kind of CPU (the cards
+name theirs).
 """
 
 from __future__ import annotations
@@ -20,10 +22,12 @@ from pathlib import Path
 from typing import Any
 
 
-def autoencoder_cpu_s(state: dict[str, Any]) -> float | None:
-    """CPU seconds of the run's own autoencoder stage, None when it reused one or did not record it."""
+def autoencoder_cpu_s(state: dict[str, Any], count_reused: bool = False) -> float | None:
+    """CPU seconds of the run's own autoencoder stage, None when it reused one (unless
+    ``count_reused``: a stage trained for this recipe and reused from a sibling run) or did not
+    record it."""
     ae = state.get("autoencoder", {})
-    if "from" in ae:
+    if "from" in ae and not count_reused:
         return None
     log = ae.get("log") or [{}]
     value = log[-1].get("cpu_s")
@@ -34,6 +38,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--generator", action="append", required=True, help="NAME[=LABEL]: variant or path")
     parser.add_argument("--out", type=Path, required=True, help="PNG to write")
+    parser.add_argument(
+        "--count-autoencoder",
+        action="append",
+        default=[],
+        help="NAME: count the CPU time its checkpoint recorded for a reused autoencoder stage",
+    )
     args = parser.parse_args()
 
     from curve_figure import X_LABEL, finish, two_panels
@@ -51,12 +61,13 @@ def main() -> None:
         vals = [e for e in state["log"] if "val_success" in e and e.get("cpu_s") is not None]
         if not vals:
             raise SystemExit(f"{name}: its log has no validation with CPU time")
-        ae_s = autoencoder_cpu_s(state)
+        ae_s = autoencoder_cpu_s(state, count_reused=name in args.count_autoencoder)
         start = (ae_s or 0.0) / 60
         notes.append(
             f"{label or name}: "
             + (
                 f"its autoencoder stage {start:.1f} CPU-min included"
+                + (" (reused, trained for this recipe)" if "from" in state.get("autoencoder", {}) else "")
                 if ae_s
                 else "autoencoder reused, not counted"
             )
