@@ -249,9 +249,14 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from d2a_bench.evaluation.report import merge_report
+    from d2a_bench.evaluation.report import merge_report, paper_tables
 
-    print(merge_report([Path(d) for d in args.dirs], Path(args.out) if args.out else None))
+    folders = [Path(d) for d in args.dirs]
+    out = Path(args.out) if args.out else None
+    if args.table:
+        print(paper_tables(folders, out, reference=Path(args.reference) if args.reference else None))
+        return 0
+    print(merge_report(folders, out))
     return 0
 
 
@@ -590,7 +595,17 @@ def _parser_report(sub: Subcommands) -> None:
     """Adds ``d2a-bench report`` and its arguments."""
     p = sub.add_parser("report", help="merge evaluation runs into one table, plot and paired comparison")
     p.add_argument("dirs", nargs="+", help="results folders of d2a-bench evaluate")
-    p.add_argument("--out", help="write report.md, report.png and report.json here")
+    p.add_argument(
+        "--out", help="write report.md, report.png and report.json here (with --table: table.md, table.tex)"
+    )
+    p.add_argument(
+        "--table",
+        action="store_true",
+        help="print the runs as the paper's Table 1 (Markdown, then LaTeX), each row paired with --reference",
+    )
+    p.add_argument(
+        "--reference", help="with --table: the run the rows are paired with (default: the first ours run)"
+    )
     p.set_defaults(run=_report)
 
 

@@ -1,0 +1,193 @@
+"""``d2a-bench report --table``: evaluation runs as the paper's Table 1 (simulator rows), in
+Markdown and LaTeX, each row with its Wilson interval and a paired sign test against ``ours``.
+
+The columns are the paper's, in its order, each under the name of what d2a-bench measures:
+VBench's motion smoothness is computed with linear interpolation in place of AMT-S
+(``Smoothness (linear)``, comparable across rows, not with published numbers); background
+(CLIP) and subject (DINOv2) consistency appear only where local weights were configured
+(a column no row has is left out and named below the table; a row without it reads ``n/a``;
+never estimated); temporal flickering; the object's trajectory error in
+pixels on 128x128 frames (the paper's is on its own resolution); replay success. Depth
+SSIM and PSNR follow for the rows that generate depth.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from d2a_bench.evaluation.report import paired
+
+COLUMNS: tuple[tuple[str, str, str, str], ...] = (
+    # (results.json key, Markdown heading, LaTeX heading, format)
+    ("motion_smoothness_linear", "Smoothness (linear) ↑", r"Smooth.\ (lin.)$\uparrow$", ".4f"),
+    ("background_consistency_clip", "Bg. cons. (CLIP) ↑", r"Bg.Cons.$\uparrow$", ".4f"),
+    ("subject_consistency_dinov2", "Subj. cons. (DINOv2) ↑", r"Subj.Cons.$\uparrow$", ".4f"),
+    ("flicker", "Temp. flicker ↑", r"Tem.Fli.$\uparrow$", ".4f"),
+    ("traj_l1_px", "Object traj. L1 [px] ↓", r"Obj.\ Traj.\ L1 [px]$\downarrow$", ".2f"),
+)
+DEPTH_COLUMNS: tuple[tuple[str, str, str, str], ...] = (
+    ("depth_ssim", "Depth SSIM ↑", r"Depth SSIM$\uparrow$", ".3f"),
+    ("depth_psnr_db", "Depth PSNR [dB] ↑", r"Depth PSNR$\uparrow$", ".1f"),
+)
+
+
+@dataclass(frozen=True)
+class TableRow:
+    """One run in the table: its figures and, for every row but the reference, the paired test."""
+
+    label: str
+    values: dict[str, float | None]
+    successes: int
+    cases: int
+    ci95: tuple[float, float]
+    reference: bool = False
+    """The row the others are paired with."""
+    only_reference: int | None = None
+    only_this: int | None = None
+    p_value: float | None = None
+
+
+def reference_index(runs: list[dict[str, Any]]) -> int:
+    """The row the others are tested against: the first ``ours`` run, else the first run."""
+    return next((i for i, r in enumerate(runs) if r["method"] == "ours"), 0)
+
+
+def table_rows(runs: list[dict[str, Any]], reference: int | None = None) -> list[TableRow]:
+    """The rows of ``runs`` (``results.json`` documents) in their order; ``reference`` (default
+    :func:`reference_index`) is the run each other row is paired with on their shared seeds."""
+    ref = reference_index(runs) if reference is None else reference
+    labels = distinct_labels(runs)
+    rows = []
+    for i, r in enumerate(runs):
+        test = None if i == ref else paired(runs[ref], r)
+        low, high = r["success_ci95"]
+        rows.append(
+            TableRow(
+                label=labels[i],
+                values={key: r.get(key) for key, *_ in COLUMNS + DEPTH_COLUMNS},
+                successes=round(r["success_rate"] * r["n_cases"]),
+                cases=r["n_cases"],
+                ci95=(low, high),
+                reference=i == ref,
+                only_reference=None if test is None else test["only_a"],
+                only_this=None if test is None else test["only_b"],
+                p_value=None if test is None else test["p_value"],
+            )
+        )
+    return rows
+
+
+def distinct_labels(runs: list[dict[str, Any]]) -> list[str]:
+    """Each run's method label, followed where several runs share it by the ``method_config``
+    entries that tell them apart (a checkpoint's digest, sampler steps, dtype) and the judge."""
+    out = []
+    for r in runs:
+        twins = [o for o in runs if o["method_label"] == r["method_label"]]
+        if len(twins) == 1:
+            out.append(r["method_label"])
+            continue
+        keys = sorted({k for o in twins for k in o.get("method_config", {})})
+        differ = [k for k in keys if len({str(o.get("method_config", {}).get(k)) for o in twins}) > 1]
+        parts = [f"{k} {r.get('method_config', {}).get(k)}" for k in differ]
+        if len({tuple(o.get("policies", [])) for o in twins}) > 1:
+            parts.append(f"judge {', '.join(r.get('policies', []))}")
+        out.append(f"{r['method_label']} [{'; '.join(parts)}]" if parts else r["method_label"])
+    return out
+
+
+def _columns(rows: list[TableRow]) -> tuple[tuple[str, str, str, str], ...]:
+    """The columns some row has a value in (consistency needs local weights; depth, a depth video)."""
+    return tuple(c for c in COLUMNS + DEPTH_COLUMNS if any(r.values[c[0]] is not None for r in rows))
+
+
+def _left_out(rows: list[TableRow]) -> str:
+    kept = _columns(rows)
+    gone = [c[1].rstrip(" ↑↓") for c in COLUMNS if c not in kept]
+    if not gone:
+        return ""
+    return (
+        f" Left out, no row has them: {', '.join(gone)} (consistency needs local CLIP / DINOv2 weights, "
+        "D2A_CLIP_WEIGHTS / D2A_DINOV2_WEIGHTS; never estimated)."
+    )
+
+
+def _cell(value: float | None, spec: str) -> str:
+    return "n/a" if value is None else format(value, spec)
+
+
+def _success(row: TableRow) -> tuple[str, str]:
+    """The success cell's number and its interval, in percent."""
+    rate = 100 * row.successes / row.cases if row.cases else 0.0
+    return f"{rate:.1f}", f"{100 * row.ci95[0]:.1f}-{100 * row.ci95[1]:.1f}"
+
+
+def _test(row: TableRow, latex: bool = False) -> str:
+    """The paired column: ``reference``, ``n/a`` (no shared seeds) or the counts and p."""
+    if row.reference:
+        return "reference"
+    if row.p_value is None:
+        return "n/a"
+    p = "$p$" if latex else "p"
+    return f"{row.only_reference} / {row.only_this}, {p} = {row.p_value:.2g}"
+
+
+def _reference(rows: list[TableRow]) -> TableRow:
+    return next(r for r in rows if r.reference)
+
+
+def markdown_table(rows: list[TableRow]) -> str:
+    """The table in Markdown, with a line on what the last column counts."""
+    columns = _columns(rows)
+    head = ["Method", *(c[1] for c in columns), "Success [%] (95 % CI) ↑", "paired: only ref. / only row"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        rate, ci = _success(r)
+        cells = [r.label, *(_cell(r.values[c[0]], c[3]) for c in columns), f"{rate} ({ci})"]
+        lines.append("| " + " | ".join([*cells, _test(r)]) + " |")
+    lines += [
+        "",
+        f"Reference: {_reference(rows).label}. Paired on shared seeds: the seeds only the reference "
+        "succeeds on / only the row succeeds on, and the exact two-sided sign test's p." + _left_out(rows),
+    ]
+    return "\n".join(lines) + "\n"
+
+
+_LATEX_SPECIAL = {"&": r"\&", "%": r"\%", "_": r"\_", "#": r"\#", "$": r"\$", "{": r"\{", "}": r"\}"}
+
+
+def latex_escape(text: str) -> str:
+    """Text safe in a LaTeX table cell (``&``, ``%``, ``_``, ``#``, ``$`` and braces escaped)."""
+    return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in text)
+
+
+def latex_table(rows: list[TableRow], caption: str = "") -> str:
+    """A ``table*`` environment in the paper's column order (booktabs rules)."""
+    columns = _columns(rows)
+    head = ["Method", *(c[2] for c in columns), r"Success (\%)$\uparrow$", "Paired vs ref."]
+    lines = [
+        r"\begin{table*}[t]",
+        r"\centering",
+        r"\begin{tabular}{l" + "c" * (len(columns) + 2) + "}",
+        r"\toprule",
+        " & ".join(head) + r" \\",
+        r"\midrule",
+    ]
+    for r in rows:
+        rate, ci = _success(r)
+        cells = [latex_escape(r.label), *(_cell(r.values[c[0]], c[3]) for c in columns)]
+        cells += [f"{rate} ({ci.replace('-', '--')})", _test(r, latex=True)]
+        lines.append(" & ".join(cells) + r" \\")
+    ref = latex_escape(_reference(rows).label)
+    note = (
+        f"Success with its 95\\,\\% Wilson interval; paired against {ref} on shared seeds: "
+        "seeds only the reference / only the row succeeds on, exact sign test."
+        + latex_escape(_left_out(rows))
+    )
+    lines += [
+        r"\bottomrule",
+        r"\end{tabular}",
+        r"\caption{" + (latex_escape(caption) + " " if caption else "") + note + "}",
+        r"\end{table*}",
+    ]
+    return "\n".join(lines) + "\n"
