@@ -52,6 +52,30 @@ def test_the_oracle_degrades_on_request_and_keeps_its_cache_key_otherwise(truth)
     assert not np.array_equal(out.rgb, video.rgb)
 
 
+def test_the_autoencoder_round_trip_takes_another_generators_autoencoder(truth, tmp_path):
+    """``generator=PATH`` round-trips through that checkpoint's autoencoder, recorded by digest;
+    the option is refused without ``degrade=autoencoder``."""
+    import torch
+
+    from d2a_bench.checkpoint_io import load_checkpoint, save_checkpoint
+    from d2a_bench.generator.checkpoint import SHIPPED_DIR, file_digest
+    from d2a_bench.methods.base import MethodError
+
+    ckpt = load_checkpoint(SHIPPED_DIR / "full.pt")
+    ckpt["autoencoder"] = {k: torch.zeros_like(v) for k, v in ckpt["autoencoder"].items()}
+    other = tmp_path / "other.pt"
+    save_checkpoint(other, ckpt)
+    _, video = truth
+    method = make_method("oracle", degrade="autoencoder", generator=str(other))
+    assert method.config() == {"degrade": "autoencoder", "generator": file_digest(other)}
+    flat = method._degrade(video)  # an all-zero decoder decodes every frame to mid-grey
+    assert np.all(flat.rgb[1:] == flat.rgb[1, 0, 0]) and not np.array_equal(
+        flat.rgb, degrader("autoencoder")(video).rgb
+    )
+    with pytest.raises(MethodError, match="degrade=autoencoder"):
+        make_method("oracle", degrade="blur", generator=str(other))
+
+
 def test_the_mismatched_control_shows_another_scene(truth):
     episode, _ = truth
     case = case_from_episode(episode, "case_0000")[0]

@@ -21,7 +21,9 @@ class Oracle(VideoGenerator):
     can be expected to beat it. ``degrade`` (``--method-option degrade=KIND``, one of
     :data:`~d2a_bench.methods.degrade.DEGRADATIONS`) makes that video imperfect the way
     generated video is (blurred, noisy, stalled, through the generator's autoencoder): what
-    the judge loses on a near-perfect generator's output.
+    the judge loses on a near-perfect generator's output. With ``degrade=autoencoder``,
+    ``generator`` (``--method-option generator=NAME|PATH``, default the shipped ``full``) names
+    the generator checkpoint whose autoencoder the frames go through.
     """
 
     name = "oracle"
@@ -29,16 +31,25 @@ class Oracle(VideoGenerator):
     outputs_depth = True
     needs_ground_truth = True
 
-    def __init__(self, degrade: str = "none") -> None:
+    def __init__(self, degrade: str = "none", generator: str = "") -> None:
         from d2a_bench.methods.degrade import DEGRADATIONS, degrader
 
+        if generator and degrade != "autoencoder":
+            raise MethodError("the oracle's generator option is for degrade=autoencoder")
         self.degrade = degrade
-        self._degrade = degrader(degrade)
+        self._degrade = degrader(degrade, generator or None)
+        self._generator = ""
+        if generator:
+            from d2a_bench.generator.checkpoint import file_digest, resolve_generator
+
+            self._generator = file_digest(resolve_generator(generator))
         if degrade != "none":
             self.label = f"oracle, {DEGRADATIONS[degrade]} (upper bound)"  # type: ignore[misc]
 
     def config(self) -> dict[str, Any]:
-        return {} if self.degrade == "none" else {"degrade": self.degrade}
+        if self.degrade == "none":
+            return {}
+        return {"degrade": self.degrade, **({"generator": self._generator} if self._generator else {})}
 
     def generate(self, case: Case, truth: Video | None = None) -> Video:
         if truth is None:

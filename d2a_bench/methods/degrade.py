@@ -6,8 +6,8 @@ case into one a good generator could plausibly make, so that the judge's own sha
 generator's failures can be measured (``oracle --method-option degrade=KIND``):
 
 - ``autoencoder``: every RGB and depth frame through the shipped generator's frame autoencoder
-  and back (``d2a_bench/generator/checkpoints/full.pt``): the best any generator diffusing in
-  that latent space can do.
+  and back (``d2a_bench/generator/checkpoints/full.pt``, or another generator checkpoint's): the
+  best any generator diffusing in that latent space can do.
 - ``blur``: a Gaussian blur of ``BLUR_SIGMA_PX`` on RGB and depth.
 - ``noise``: Gaussian noise, ``NOISE_RGB`` grey levels on RGB and ``NOISE_DEPTH_M`` on depth,
   from a generator seeded by the video itself (the same video, the same noise).
@@ -103,13 +103,14 @@ def _keep_first(original: Video, degraded: Video) -> Video:
     return Video(rgb=rgb, depth_m=depth)
 
 
-def _shipped_round_trip() -> Callable[[Video], Video]:
-    """The shipped generator's autoencoder, with the depth range that generator encodes."""
+def _round_trip(generator: str | None = None) -> Callable[[Video], Video]:
+    """A generator's autoencoder (default the shipped ``full.pt``'s), with the depth range that
+    generator encodes."""
     from d2a_bench.autoencoder.training_autoencoder import autoencoder_from_weights
-    from d2a_bench.generator.checkpoint import SHIPPED_DIR, read_checkpoint
+    from d2a_bench.generator.checkpoint import SHIPPED_DIR, read_checkpoint, resolve_generator
     from d2a_bench.generator.configuration_generator import GeneratorConfig
 
-    path = SHIPPED_DIR / "full.pt"
+    path = SHIPPED_DIR / "full.pt" if generator is None else resolve_generator(generator)
     ckpt = read_checkpoint(path)  # read once: its config and its autoencoder
     config = GeneratorConfig.from_dict(ckpt["generator_config"])
     ae = autoencoder_from_weights(ckpt["generator_config"]["autoencoder"], ckpt["autoencoder"], None, path)
@@ -126,13 +127,13 @@ DEGRADATIONS: dict[str, str] = {
 """Each degradation and how a result table describes it."""
 
 
-def degrader(kind: str) -> Callable[[Video], Video]:
+def degrader(kind: str, generator: str | None = None) -> Callable[[Video], Video]:
     """The function that degrades a video the way ``kind`` (one of :data:`DEGRADATIONS`) says;
-    the autoencoder is loaded once, here."""
+    the autoencoder (``generator``'s, default the shipped one) is loaded once, here."""
     if kind not in DEGRADATIONS:
         raise InvalidArgumentError(f"unknown degradation {kind!r}; choose one of {', '.join(DEGRADATIONS)}")
     if kind == "autoencoder":
-        return _shipped_round_trip()
+        return _round_trip(generator)
     simple: dict[str, Callable[[Video], Video]] = {
         "none": lambda video: video,
         "blur": blur,
