@@ -6,7 +6,8 @@ of its heap above ``M_TRIM_THRESHOLD``. A generated video's decode makes tensors
 a frame batch (48 frames of 64 channels at 64x64, float32); each was mapped, faulted in page by
 page (zeroed by the kernel, counted as system CPU time) and unmapped again, every call. Keeping
 freed memory in the heap for reuse cut the frame decoder's CPU time from 1.04 to 0.42 s a video
-(float32, 1 thread, ``benchmarks/bench_unet_speed.py``, issue 28) and left a training step as it
+(float32, 1 thread, ``benchmarks/bench_unet_speed.py``, issue 28), and a case's generation on
+``standard`` from 1.06 to 0.83 s (its scoring from 1.02 to 0.95), and left a training step as it
 was. The price is that a process keeps its peak memory until it ends, which the evaluation and
 training workers do anyway.
 
