@@ -249,7 +249,8 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from d2a_bench.evaluation.report import merge_report, paper_tables
+    from d2a_bench.evaluation.paper_table import paper_tables
+    from d2a_bench.evaluation.report import merge_report
 
     folders = [Path(d) for d in args.dirs]
     out = Path(args.out) if args.out else None

@@ -335,32 +335,3 @@ def merge_report(folders: list[Path], out: Path | None = None) -> str:
 
         write_page(list(zip(folders, runs, strict=True)), out, pairs, plot_file="report.png")
     return text
-
-
-def paper_tables(folders: list[Path], out: Path | None = None, reference: Path | None = None) -> str:
-    """``report --table``: the runs as the paper's Table 1 in Markdown and LaTeX
-    (``evaluation.paper_table``), written to ``out/table.md`` and ``out/table.tex`` when given.
-
-    Raises:
-        InvalidArgumentError: for a ``reference`` that is not among ``folders``.
-    """
-    from d2a_bench.errors import InvalidArgumentError
-    from d2a_bench.evaluation.paper_table import latex_table, markdown_table, table_rows
-
-    runs = [load_results(f) for f in folders]
-    index = None
-    if reference is not None:
-        resolved = [f.resolve() for f in folders]
-        if reference.resolve() not in resolved:
-            raise InvalidArgumentError(f"--reference {reference} is not one of the runs given")
-        index = resolved.index(reference.resolve())
-    rows = table_rows(runs, index)
-    first = runs[0]
-    where = f"suite {first['suite']}" if first.get("suite") else f"seeds from {first['config']['base_seed']}"
-    markdown = markdown_table(rows)
-    latex = latex_table(rows, caption=f"d2a-bench, {first['env_id']}, {where}.")
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "table.md").write_text(markdown)
-        (out / "table.tex").write_text(latex)
-    return markdown + "\n" + latex
