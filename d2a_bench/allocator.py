@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import functools
 import os
 
 _M_TRIM_THRESHOLD = -1
@@ -27,22 +28,18 @@ _M_MMAP_THRESHOLD = -3
 KEEP_BYTES = 1 << 30
 """Blocks up to this size come from the heap and freed memory up to it stays there (1 GiB)."""
 
-_applied: list[bool] = []
 
-
+@functools.cache
 def keep_freed_memory() -> bool:
     """Sets glibc's mmap and trim thresholds to :data:`KEEP_BYTES` in this process (once); returns
     whether they are set: False under ``D2A_MALLOC=default`` or with another C library."""
-    if _applied:
-        return _applied[0]
-    done = False
-    if os.environ.get("D2A_MALLOC", "") != "default":
-        try:
-            libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
-            mallopt = getattr(libc, "mallopt", None)  # glibc's; others lack it or return 0
-            if mallopt is not None:
-                done = all(mallopt(p, KEEP_BYTES) == 1 for p in (_M_MMAP_THRESHOLD, _M_TRIM_THRESHOLD))
-        except OSError:  # no C library by that name (not Linux/glibc): nothing to set
-            done = False
-    _applied.append(done)
-    return done
+    if os.environ.get("D2A_MALLOC", "") == "default":
+        return False
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+    except OSError:  # no C library by that name (not Linux/glibc): nothing to set
+        return False
+    mallopt = getattr(libc, "mallopt", None)  # glibc's; others lack it or return 0
+    return mallopt is not None and all(
+        mallopt(p, KEEP_BYTES) == 1 for p in (_M_MMAP_THRESHOLD, _M_TRIM_THRESHOLD)
+    )

@@ -26,6 +26,7 @@ ARM CPUs: PyTorch exposes no probe here for their bfloat16 extensions, so
 from __future__ import annotations
 
 import contextlib
+import functools
 import logging
 import os
 from dataclasses import dataclass
@@ -59,12 +60,10 @@ def _cpu_native_bfloat16() -> bool:
 
     PyTorch's probes are private (``torch.cpu._is_*``); a build without them counts as no.
     """
-    import torch
-
-    probes = ("_is_amx_tile_supported", "_is_avx512_bf16_supported")
-    return any(bool(getattr(torch.cpu, name, lambda: False)()) for name in probes)
+    return _cpu_bfloat16_unit() != "none"
 
 
+@functools.cache
 def _cpu_bfloat16_unit() -> str:
     """What computes bfloat16 natively on this CPU (``AMX``, ``AVX-512 BF16``), or ``none``:
     ``cpu_capability`` says ``AVX512`` both for an Intel Xeon with AMX and for an AMD EPYC
@@ -77,6 +76,7 @@ def _cpu_bfloat16_unit() -> str:
     return "none"
 
 
+@functools.cache
 def _cpu_model() -> str:
     """The CPU's model name as Linux reports it (empty where it does not)."""
     try:

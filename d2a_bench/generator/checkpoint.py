@@ -94,13 +94,17 @@ def export_release(checkpoint: Path, release: Path) -> Path:
     return release
 
 
+def _same_config(ckpt: dict[str, Any], cfg: GeneratorConfig) -> bool:
+    # Compared as configs, so that a field added since (at its default) does not count as a change.
+    return GeneratorConfig.from_dict(ckpt["generator_config"]) == cfg
+
+
 def read_resumable(out: Path, cfg: GeneratorConfig) -> dict[str, Any] | None:
     """The checkpoint at ``out`` to resume, None when there is none; refuses one of another config."""
     if not out.is_file():
         return None
     ckpt = load_checkpoint(out)
-    # Compared as configs, so that a field added since (at its default) does not count as a change.
-    if ckpt.get("schema") != GENERATOR_SCHEMA or GeneratorConfig.from_dict(ckpt["generator_config"]) != cfg:
+    if ckpt.get("schema") != GENERATOR_SCHEMA or not _same_config(ckpt, cfg):
         raise InvalidArgumentError(f"{out} was trained with another config or variant; choose a new --out")
     if "optimizer" not in ckpt:
         raise InvalidArgumentError(
@@ -119,7 +123,7 @@ def restart_from_release(release: Path, cfg: GeneratorConfig) -> dict[str, Any]:
         InvalidArgumentError: for a checkpoint of another config, or one that is still resumable.
     """
     ckpt = read_checkpoint(release)
-    if GeneratorConfig.from_dict(ckpt["generator_config"]) != cfg:
+    if not _same_config(ckpt, cfg):
         raise InvalidArgumentError(f"{release} was trained with another config or variant than asked")
     if "optimizer" in ckpt:
         raise InvalidArgumentError(f"{release} still has its optimizer state: pass it as --out to resume it")

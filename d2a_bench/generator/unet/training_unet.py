@@ -221,8 +221,9 @@ def train_unet(
     (skipped with ``autoencoder_from``); stage 2 trains the denoiser in its latents."""
     workers = distributed.start(device)
     try:
-        args = (data_dir, out, config, train, val_dir, autoencoder_from, progress, workers, restart_from)
-        return _train(*args)
+        return _train(
+            data_dir, out, config, train, val_dir, autoencoder_from, progress, workers, restart_from
+        )
     finally:
         distributed.stop(workers)
 
