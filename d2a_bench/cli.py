@@ -130,6 +130,7 @@ def _train_generator(args: argparse.Namespace) -> int:
         ("dtype", args.dtype),
         ("ema_decay", args.ema_decay),
         ("object_loss_weight", args.object_loss_weight),
+        ("grasp_loss_weight", args.grasp_loss_weight),
         ("sampler_timesteps", args.sampler_timesteps or None),
     )
     config, train = training_preset(
@@ -481,6 +482,12 @@ def _parser_train_generator(sub: Subcommands) -> None:
         "--object-loss-weight",
         type=float,
         help="extra denoiser loss weight on the object's latent cells (default 0: none)",
+    )
+    p.add_argument(
+        "--grasp-loss-weight",
+        type=float,
+        help="extra denoiser loss weight on the frames from 4 before the gripper closes to 2 after "
+        "(default 0: none)",
     )
     p.add_argument(
         "--sampler-timesteps",

@@ -239,6 +239,22 @@ def test_training_presets_apply_a_commands_choices_and_refuse_the_other_configs(
         training_preset("paper", pretrained="/w", blocks=1)
 
 
+def test_training_windows_know_where_the_gripper_closes(small_dataset):
+    """``VideoSet.grasp`` is each episode's first closed gripper command, and a training batch
+    marks the frames around it in its own window's frame numbers."""
+    from d2a_bench.generator.unet.training_unet import TrainingBatch
+
+    data = load_videos(small_dataset, small_config())
+    by_seed = {e.seed: e for e in iter_episodes(small_dataset)}
+    episodes = [by_seed[seed] for seed in data.seeds]
+    assert data.grasp.tolist() == [int(np.argmax(e.gripper > 0.5)) for e in episodes]
+    assert all(0 < g < e.n_frames and e.gripper[g] > 0.5 for g, e in zip(data.grasp, episodes, strict=True))
+    frames = torch.tensor([[10, 11, 12, 13, 14, 15, 16, 17], [1, 2, 3, 4, 5, 6, 7, 8]])
+    drawn = TrainingBatch(torch.zeros(2), frames, {}, torch.zeros(2), torch.tensor([14, 30]))
+    assert drawn.near_grasp(4, 2).tolist() == [[1, 1, 1, 1, 1, 1, 1, 0], [0] * 8]
+    assert drawn.near_grasp(0, 0).sum() == 1
+
+
 def test_subpixel_decoder_makes_frames_of_the_same_size_and_old_configs_read_as_upsample():
     """The pixel-shuffle decoder inverts the same encoder at the same size with fewer weights at
     full resolution; a config saved before the option reads back as the upsampling decoder."""
@@ -397,8 +413,9 @@ def test_a_weight_average_is_kept_resumed_and_released(small_dataset, trained, t
     card = model_card(tmp_path / "release.pt", "d2a-bench train-generator ...")
     assert "weight average: decay 0.5" in card and "x3 on the object" in card
     assert "trained only at the timesteps of its" in card
-    with pytest.raises(InvalidArgumentError, match="tiny"):
-        training_preset("paper", ema_decay=0.9)
+    for option in ({"ema_decay": 0.9}, {"grasp_loss_weight": 2.0}):
+        with pytest.raises(InvalidArgumentError, match="tiny"):
+            training_preset("paper", **option)
 
     # The resumable checkpoint lost: the release goes on with a fresh optimizer, from its average.
     again = tmp_path / "again.pt"
@@ -413,10 +430,25 @@ def test_a_weight_average_is_kept_resumed_and_released(small_dataset, trained, t
     )
     assert state["step"] == 4 and [e["step"] for e in state["log"]][:3] == [1, 2, 3]
     assert state["restarts"] == [
-        {"step": 3, "from": "release.pt", "weights": "the weight average", "optimizer": "fresh"}
+        {
+            "step": 3,
+            "from": "release.pt",
+            "weights": "the weight average",
+            "optimizer": "fresh",
+            "changed": {"steps": [3, 4]},
+        }
     ]
     assert state["precision"][-1]["from_step"] == 3 and state["precision"][-1]["cpu_s_before"] > 0
-    assert "restarted at step 3 from the release `release.pt`" in model_card(again, "cmd")
+    lost = "restarted at step 3 from the release `release.pt` (the weight average, fresh optimizer): its "
+    assert lost in model_card(again, "cmd")
+
+    # A later stage from the release that trains on with another loss says what it changed.
+    tuned = tmp_path / "tuned.pt"
+    stage = replace(train, steps=4, grasp_loss_weight=3.0)
+    train_generator(small_dataset, tuned, small_config(), stage, restart_from=tmp_path / "release.pt")
+    card = model_card(tuned, "cmd")
+    assert "trained on with grasp_loss_weight 0.0 -> 3.0, steps 3 -> 4" in card
+    assert "x4 on the frames from 4 before the gripper closes to 2 after" in card
 
 
 def test_release_checkpoint_samples_like_the_training_one(trained, case, tmp_path):

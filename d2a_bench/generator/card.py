@@ -42,16 +42,18 @@ def model_card(checkpoint: Path, command: str, extra: dict[str, Any] | None = No
             else []
         ),
         f"- denoiser computed in: {_precision(state, cfg)}",
-        *[
-            f"- restarted at step {r['step']} from the release `{r['from']}` ({r['weights']}, "
-            f"{r['optimizer']} optimizer): its resumable checkpoint was lost"
-            for r in state.get("restarts", [])
-        ],
+        *[_restart(r) for r in state.get("restarts", [])],
         f"- parameters: denoiser {params / 1e6:.2f} M, autoencoder {ae_params / 1e6:.2f} M",
         f"- {_backbone(cfg)}, {cfg['sample_steps']} sampler steps",
         f"- objective: x0 prediction, weight min(SNR + 1, {train['min_snr_gamma']:g}), "
         f"{_timesteps(train, cfg)}, x{train.get('change_weight', 1):g} where the target moves"
         + (f", x{1 + train['object_loss_weight']:g} on the object" if train.get("object_loss_weight") else "")
+        + (
+            f", x{1 + train['grasp_loss_weight']:g} on the frames from {train['grasp_frames_before']} "
+            f"before the gripper closes to {train['grasp_frames_after']} after"
+            if train.get("grasp_loss_weight")
+            else ""
+        )
         + f"; noise shared across frames: {cfg.get('noise_sharing', 0):g}",
         "",
         "## Validation during training (held-out cases, sampled)",
@@ -84,6 +86,24 @@ def _backbone(cfg: dict[str, Any]) -> str:
         f"spatial and prompt attention at levels {u['attention_levels']}, trained on windows of "
         f"{u['train_window']} frames"
     )
+
+
+_BOOKKEEPING = {"steps", "val_every", "val_cases", "checkpoint_every", "threads", "dtype"}
+"""Training settings a run may change on resuming without changing what it learns."""
+
+
+def _restart(restart: dict[str, Any]) -> str:
+    """A restart from a release: to go on after losing the resumable checkpoint, or a later stage
+    that trains on with other settings (what changed, old -> new)."""
+    head = (
+        f"- restarted at step {restart['step']} from the release `{restart['from']}` ({restart['weights']}, "
+        f"{restart['optimizer']} optimizer)"
+    )
+    changed = {k: v for k, v in restart.get("changed", {}).items() if k not in _BOOKKEEPING}
+    if not changed:
+        return head + ": its resumable checkpoint was lost"
+    every = {**changed, **{k: v for k, v in restart["changed"].items() if k == "steps"}}
+    return head + ", trained on with " + ", ".join(f"{k} {a!r} -> {b!r}" for k, (a, b) in every.items())
 
 
 def _precision(state: dict[str, Any], cfg: dict[str, Any]) -> str:

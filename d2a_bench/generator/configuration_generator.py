@@ -221,6 +221,14 @@ class GeneratorTrainConfig:
     object_loss_weight: float = 0.0
     """Extra loss weight on the latent cells the manipulated object covers (0: none, the shipped
     recipe): the object is a few cells of each frame, and the tracker scores where it is."""
+    grasp_loss_weight: float = 0.0
+    """Extra loss weight on the frames around the grasp (``grasp_frames_before`` frames before the
+    gripper closes to ``grasp_frames_after`` after; 0: none, the shipped recipe): the judge must
+    read the arm most precisely where it closes on the object, a few frames of each video, and a
+    recipe that reads the arm as well as the shipped one over whole videos read it worse there
+    (``benchmarks/bench_grasp_window.py``)."""
+    grasp_frames_before: int = 4
+    grasp_frames_after: int = 2
     ema_decay: float = 0.0
     """Keep an exponential moving average of the denoiser's weights with this decay
     (``training_loop.WeightAverage``; 0: none, the shipped recipe). Validation samples with the
@@ -323,6 +331,7 @@ def training_preset(
     if object_encoder == "patch-projection":  # the offline stand-in for DINOv2
         config = replace(config, object_encoder="patch-projection", object_dim=64)
     train.pop("ae_steps", None)  # the paper config's VAE comes pretrained
-    if train.get("ema_decay"):
-        raise InvalidArgumentError("--ema-decay is for --config tiny (the U-Net's training loop keeps it)")
+    for name in ("ema_decay", "grasp_loss_weight"):  # the U-Net's training loop keeps them
+        if train.get(name):
+            raise InvalidArgumentError(f"--{name.replace('_', '-')} is for --config tiny")
     return TrainingPreset(config, paper_train_config(**train))

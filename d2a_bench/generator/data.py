@@ -29,6 +29,9 @@ class VideoSet:
     """(E, N, H, W) the manipulated object."""
     joints: NDArray[np.float64]
     """(E, N, 7) the expert's joint angles [rad] (validation compares the policy's reading)."""
+    grasp: NDArray[np.int64]
+    """(E,) the first frame whose gripper command is closed (N where it never closes): the moment a
+    judge must read the arm most precisely (``GeneratorTrainConfig.grasp_loss_weight``)."""
     cases: tuple[Case, ...]
     seeds: tuple[int, ...]
 
@@ -39,7 +42,7 @@ class VideoSet:
 def load_videos(root: Path, config: GeneratorConfig, limit: int | None = None) -> VideoSet:
     """Decodes a dataset's successful episodes of ``config.frames`` frames at its image size."""
     depth_cfg = DepthConfig(config.depth_near_m, config.depth_far_m)
-    rgb, dep, mask, joints, cases, seeds = [], [], [], [], [], []
+    rgb, dep, mask, joints, grasp, cases, seeds = [], [], [], [], [], [], []
     for ep in iter_episodes(Path(root)):
         if ep.n_frames != config.frames or ep.rgb.shape[1] != config.image_size:
             raise DatasetError(
@@ -50,6 +53,8 @@ def load_videos(root: Path, config: GeneratorConfig, limit: int | None = None) -
         dep.append(relative_depth(ep.depth_m, depth_cfg).astype(np.float16))
         mask.append(ep.mask)
         joints.append(ep.joints)
+        closed = ep.gripper > 0.5
+        grasp.append(int(np.argmax(closed)) if closed.any() else ep.n_frames)
         cases.append(case_from_episode(ep, f"seed_{ep.seed}")[0])
         seeds.append(ep.seed)
         if limit is not None and len(seeds) >= limit:
@@ -57,7 +62,13 @@ def load_videos(root: Path, config: GeneratorConfig, limit: int | None = None) -
     if not seeds:
         raise DatasetError(f"{root} holds no successful episodes to train on")
     return VideoSet(
-        np.stack(rgb), np.stack(dep), np.stack(mask), np.stack(joints), tuple(cases), tuple(seeds)
+        np.stack(rgb),
+        np.stack(dep),
+        np.stack(mask),
+        np.stack(joints),
+        np.array(grasp, dtype=np.int64),
+        tuple(cases),
+        tuple(seeds),
     )
 
 

@@ -64,6 +64,8 @@ class LatentSet:
     """Reference latents, prompt features and object features (``Draw2ActPipeline.condition_tensors``)."""
     objects: torch.Tensor
     """(E, T, h, w) bool: latent cells the manipulated object covers in frames 1 .. N-1."""
+    grasp: torch.Tensor
+    """(E,) the frame the gripper closes at (``VideoSet.grasp``)."""
 
 
 def object_cells(mask: np.ndarray, latent_size: int) -> torch.Tensor:
@@ -120,7 +122,7 @@ def latent_set(data: VideoSet, pipe: Draw2ActPipeline, progress: bool, set_stats
         for k in chunks[0]
     }
     objects = object_cells(data.mask[:, 1:], pipe.config.autoencoder.latent_size)
-    return LatentSet((raw - mean) / std, cond, objects)
+    return LatentSet((raw - mean) / std, cond, objects, torch.from_numpy(data.grasp))
 
 
 @dataclass(frozen=True, eq=False)
@@ -134,6 +136,13 @@ class TrainingBatch:
     cond: dict[str, torch.Tensor | None]
     objects: torch.Tensor
     """(B, T, h, w) bool: where the object is in each frame (``LatentSet.objects``)."""
+    grasp: torch.Tensor
+    """(B,) the frame each video's gripper closes at (``LatentSet.grasp``)."""
+
+    def near_grasp(self, before: int, after: int) -> torch.Tensor:
+        """(B, T) bool: the frames from ``before`` frames before the grasp to ``after`` after."""
+        since = self.frames - self.grasp[:, None]
+        return (since >= -before) & (since <= after)
 
 
 def training_batch(lat: LatentSet, cfg: GeneratorConfig, batch: int, gen: torch.Generator) -> TrainingBatch:
@@ -151,7 +160,7 @@ def training_batch(lat: LatentSet, cfg: GeneratorConfig, batch: int, gen: torch.
         objects = torch.stack([objects[k][:, offsets[k]] for k in range(batch)])  # one step a frame
         cond["objects"] = objects.float()
     where = torch.stack([lat.objects[i][offsets[k]] for k, i in enumerate(idx.tolist())])
-    return TrainingBatch(x0, offsets + 1, cond, where)
+    return TrainingBatch(x0, offsets + 1, cond, where, lat.grasp[idx])
 
 
 def _train_autoencoder(
@@ -252,6 +261,9 @@ def _train(
         resumed = restart_from_release(Path(restart_from), cfg)
         if bool(train.ema_decay) != bool(resumed["train_config"].get("ema_decay")):
             raise InvalidArgumentError(f"{restart_from} was trained with another ema_decay; keep it so")
+        before = GeneratorTrainConfig().to_dict() | resumed["train_config"]  # fields added since: defaults
+        changed = {k: [before[k], v] for k, v in train.to_dict().items() if before.get(k) != v}
+        resumed["state"]["restarts"][-1]["changed"] = changed  # a fine-tuning stage says what it changed
     data = load_videos(Path(data_dir), cfg)
     val = load_videos(Path(val_dir), cfg, limit=train.val_cases) if val_dir else None
     if val is not None and set(val.seeds) & set(data.seeds):
@@ -351,6 +363,14 @@ def _train(
         if train.object_loss_weight:  # the object's cells, a small share of what moves
             on_object = drawn.objects[mine].to(workers.device)[:, None, None]
             element = element + train.object_loss_weight * on_object.float()
+        if train.grasp_loss_weight:  # every cell of the frames around the grasp, x(1 + weight)
+            near = drawn.near_grasp(train.grasp_frames_before, train.grasp_frames_after)[mine]
+            element = (
+                element
+                * (1.0 + train.grasp_loss_weight * near.to(workers.device).float())[
+                    :, None, None, :, None, None
+                ]
+            )
         per_sample = (element * (pred.float() - x0).pow(2)).flatten(1).mean(1)
         loss = (weight[t] * per_sample).mean()
         lr = cosine_lr(state["step"], train.steps, train.lr, train.warmup_steps)
