@@ -33,6 +33,7 @@ from d2a_bench.generator.unet.modeling_unet import Draw2ActUNet, ObjectFusion
 from d2a_bench.generator.unet.pipeline_unet import Draw2ActPipeline, build_denoiser
 from d2a_bench.generator.validation import validate
 from d2a_bench.generator.variants import VARIANTS, strip_coordinates
+from d2a_bench.generator.variants.base import CONTROLS
 from d2a_bench.methods.registry import make_method
 
 SMALL_AE = AutoencoderConfig(latent_channels=4, widths=(8, 8, 8))
@@ -81,7 +82,13 @@ def _inputs(
         "text_valid": torch.ones(batch, 64, dtype=torch.bool),
         "objects": torch.randn(batch, 8, n, size, size) if cfg.spec.object_features else None,
         "base": torch.randn(batch, m, 4, size, size),
+        "control": torch.randn(batch, _control_channels(cfg), n, size, size) if cfg.spec.control else None,
     }
+
+
+def _control_channels(cfg: GeneratorConfig) -> int:
+    kind = cfg.spec.control
+    return CONTROLS[kind] + (4 if kind == "entity" else 0) if kind else 0
 
 
 def _wake(model: torch.nn.Module) -> None:
@@ -118,10 +125,14 @@ def test_denoiser_predicts_latents_of_every_generated_frame(variant):
     x = _inputs(cfg)
     out = model(**x)
     assert out.shape == x["noisy"].shape and torch.isfinite(out).all()
-    changed = ["reference", "text"] + (["objects"] if cfg.spec.object_features else [])
-    for key in changed:
+    spec = cfg.spec
+    used = {"reference": True, "text": spec.text, "objects": spec.object_features, "control": spec.control}
+    for key in [k for k, v in used.items() if v]:
         other = model(**{**x, key: torch.randn_like(x[key])})  # type: ignore[arg-type]
         assert not torch.allclose(out, other), f"the {key} must reach the prediction"
+    if not spec.text:  # no prompt attention: any text, even none valid, changes nothing
+        text, valid = torch.randn_like(x["text"]), torch.zeros_like(x["text_valid"])  # type: ignore[arg-type]
+        assert torch.equal(out, model(**{**x, "text": text, "text_valid": valid}))
 
 
 def test_unet_with_modalities_along_time_predicts_the_same_layout():
@@ -308,6 +319,27 @@ def test_first_frame_variants_see_no_coordinates(case):
             assert cond.object_features.any()
         else:
             assert cond.object_features is None
+        assert (cond.prompt == "") == (not spec.text)
+        if spec.control:  # one map a generated frame, on the latent grid
+            assert cond.control is not None and cond.control.shape == (CONTROLS[spec.control], 48, 16, 16)
+        else:
+            assert cond.control is None
+
+
+@pytest.mark.parametrize("variant", ["draganything-sim", "tora-sim-rgbd"])
+def test_a_seed_baselines_scheme_trains_and_samples(small_dataset, trained, case, tmp_path, variant):
+    """A re-implemented baseline's conditioning runs the whole path: its control maps go through
+    training windows and sampling, and its video has the modalities it generates."""
+    out = tmp_path / "baseline.pt"
+    train = GeneratorTrainConfig(steps=1, batch=2, checkpoint_every=1)
+    ae = trained[0].with_name("gen.autoencoder.pt")
+    train_generator(small_dataset, out, small_config(variant), train, autoencoder_from=ae, progress=False)
+    pipe = load_generator(out)
+    cond = pipe.condition_tensors([case_conditions(case, pipe.config)])
+    channels = 1 + 4 if variant.startswith("draganything") else 2  # entity: heat map + 4 latent channels
+    assert cond["control"] is not None and cond["control"].shape[1] == channels
+    video = pipe.generate(case)
+    assert video.rgb.shape[0] == case.n_frames and (video.depth_m is not None) == variant.endswith("-rgbd")
 
 
 def test_pipeline_makes_a_video_of_the_case(case):

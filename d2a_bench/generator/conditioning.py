@@ -8,6 +8,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from d2a_bench.conditioning.case import Case
+from d2a_bench.conditioning.motion_maps import (
+    depth_point_maps,
+    displacement_maps,
+    mask_sigma,
+    point_heat_maps,
+)
 from d2a_bench.conditioning.object_features import ObjectEncoder, get_encoder, propagate_features
 from d2a_bench.generator.configuration_generator import GeneratorConfig
 
@@ -26,6 +32,12 @@ class Conditions:
     """(H, W, 3) the case's first frame, the base the denoiser's output is added to."""
     first_depth: NDArray[np.float32]
     """(H, W) the first depth frame, relative (the config's near/far) in [0, 1]."""
+    control: NDArray[np.float32] | None = None
+    """(channels, N - 1, g, g) the variant's control maps (``conditioning.motion_maps``) on the
+    latent grid, None for the variants without; ``entity`` maps are the heat map alone here."""
+    mask_cells: NDArray[np.float32] | None = None
+    """(g, g) the share of each latent cell the object covers (``entity``: where its features
+    are pooled)."""
 
 
 def object_encoder(config: GeneratorConfig) -> ObjectEncoder:
@@ -54,4 +66,20 @@ def case_conditions(case: Case, config: GeneratorConfig, encoder: ObjectEncoder 
         )
     near, far = config.depth_near_m, config.depth_far_m
     first_depth = np.clip((case.first_depth_m - near) / (far - near), 0.0, 1.0).astype(np.float32)
-    return Conditions(spec.reference_image(case), prompt, features, case.first_rgb, first_depth)
+    control, cells = None, None
+    if spec.control is not None:
+        grid, frame = config.object_grid, (case.width, case.height)
+        if spec.control == "displacement":
+            control = displacement_maps(case.trajectory, frame, grid)
+        elif spec.control == "entity":
+            control = point_heat_maps(case.trajectory, frame, grid, mask_sigma(case.mask, grid))
+            m = case.mask.astype(np.float32)
+            cells = m.reshape(grid, case.height // grid, grid, case.width // grid).mean((1, 3))
+        else:
+            # The case's d is the depth at the mask centre with the case's near/far: the point
+            # maps take the first depth frame in the same terms.
+            rel = (case.first_depth_m - case.depth_near_m) / (case.depth_far_m - case.depth_near_m)
+            control = depth_point_maps(case.trajectory, case.mask, np.clip(rel, 0.0, 1.0), grid)
+    return Conditions(
+        spec.reference_image(case), prompt, features, case.first_rgb, first_depth, control, cells
+    )

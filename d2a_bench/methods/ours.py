@@ -10,7 +10,8 @@ from d2a_bench.methods.base import MethodError, Video, VideoGenerator
 
 
 class Ours(VideoGenerator):
-    """Options: ``variant`` (``full`` by default, or an ablation of ``generator.VARIANTS``),
+    """Options: ``variant`` (``full`` by default, an ablation of ``generator.VARIANTS`` or a seed
+    baseline's conditioning re-implemented on the same backbone, ``tora-sim`` ...),
     ``checkpoint`` (default: the shipped checkpoint of that variant), ``steps`` (sampler steps),
     ``seed`` (sampler noise; the case's index is added), ``threads`` (torch threads per worker),
     ``device`` (``cpu``, the default, or ``cuda``: the paper config's generator wants a GPU) and
@@ -58,7 +59,9 @@ class Ours(VideoGenerator):
         self.seed = int(seed)
         self.outputs_depth = spec.depth  # type: ignore[misc]
         size = "paper (CogVideoX)" if self.pipeline.config.cogvideox is not None else "tiny"
-        self.label = f"ours: Draw2Act {size}, {spec.label}"  # type: ignore[misc]
+        # A seed baseline's scheme on our backbone is a re-implementation, never Draw2Act nor the baseline.
+        family = f"Draw2Act {size}," if spec.reimplements is None else f"the {size} U-Net with"
+        self.label = f"ours: {family} {spec.label}"  # type: ignore[misc]
 
     def config(self) -> dict[str, Any]:
         from d2a_bench.generator.checkpoint import file_digest

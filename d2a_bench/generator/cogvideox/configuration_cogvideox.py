@@ -56,6 +56,10 @@ class CogVideoXConfig:
     # What the generator's shared code asks of its backbone (``configuration_generator.Backbone``).
 
     def check(self, config: GeneratorConfig) -> None:
+        if config.spec.control is not None:
+            raise InvalidArgumentError(
+                f"variant {config.variant!r}: the seed baselines' control maps are for the tiny U-Net"
+            )
         if (config.frames - 1) % VAE_TEMPORAL:
             raise InvalidArgumentError("CogVideoX's VAE needs 4k + 1 frames (49, 69, ...)")
         if self.image_size % (2 * VAE_SPATIAL):

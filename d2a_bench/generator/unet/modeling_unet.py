@@ -38,6 +38,7 @@ from torch import nn
 
 from d2a_bench.generator.configuration_generator import GeneratorConfig
 from d2a_bench.generator.layers import Attention, FusionBlock, timestep_features
+from d2a_bench.generator.variants.base import CONTROLS
 
 
 class ResBlock(nn.Module):
@@ -93,19 +94,23 @@ class ObjectFusion(nn.Module):
 class SpatialAttention(nn.Module):
     """Self-attention over a frame's positions, then cross-attention to the prompt's tokens."""
 
-    def __init__(self, width: int, heads: int, text_dim: int) -> None:
+    def __init__(self, width: int, heads: int, text_dim: int | None) -> None:
+        """``text_dim`` None: self-attention only (a variant without a prompt)."""
         super().__init__()
         self.norm = nn.LayerNorm(width)
         self.attn = Attention(width, heads, zero_out=True, short=True)
-        self.norm_cross = nn.LayerNorm(width)
-        self.cross = Attention(width, heads, kv_dim=text_dim, zero_out=True, short=True)
+        self.norm_cross = nn.LayerNorm(width) if text_dim else None
+        self.cross = Attention(width, heads, kv_dim=text_dim, zero_out=True, short=True) if text_dim else None
 
-    def forward(self, h: torch.Tensor, text: torch.Tensor, text_valid: torch.Tensor) -> torch.Tensor:
+    def forward(
+        self, h: torch.Tensor, text: torch.Tensor | None, text_valid: torch.Tensor | None
+    ) -> torch.Tensor:
         """h (BF, C, H, W); text (BF, L, text_dim), text_valid (BF, L)."""
         x = h.flatten(2).transpose(1, 2)
         y = self.norm(x)
         x = x + self.attn(y, y)
-        x = x + self.cross(self.norm_cross(x), text, text_valid)
+        if self.cross is not None and self.norm_cross is not None:
+            x = x + self.cross(self.norm_cross(x), text, text_valid)
         return x.transpose(1, 2).reshape(h.shape)
 
 
@@ -130,6 +135,40 @@ class TemporalAttention(nn.Module):
         return x.reshape(b, hh * ww, f, c).permute(0, 2, 3, 1).reshape(h.shape)
 
 
+class ControlEncoder(nn.Module):
+    """The seed baselines' control network on the tiny U-Net: per-frame control maps (on the latent
+    grid) through a small convolutional encoder, one feature map a U-Net level (widths as the
+    U-Net's; each level halves the resolution). How they enter is each level's business
+    (:class:`Level`, ``Variant.injection``)."""
+
+    def __init__(self, channels: int, widths: tuple[int, ...]) -> None:
+        super().__init__()
+        w0 = widths[0]
+        self.stem = nn.Sequential(
+            nn.Conv2d(channels, w0, 3, padding=1), nn.SiLU(), nn.Conv2d(w0, w0, 3, padding=1)
+        )
+        self.down = nn.ModuleList(
+            nn.Sequential(nn.SiLU(), nn.Conv2d(widths[k - 1], widths[k], 3, stride=2, padding=1))
+            for k in range(1, len(widths))
+        )
+
+    def forward(self, maps: torch.Tensor) -> dict[str, torch.Tensor]:
+        """maps (BF, channels, h, w) -> {"control{size}": (BF, width, size, size)} a level."""
+        f = self.stem(maps)
+        out = {f"control{f.shape[-1]}": f}
+        for down in self.down:
+            f = down(f)
+            out[f"control{f.shape[-1]}"] = f
+        return out
+
+
+def _zero_conv(cin: int, cout: int) -> nn.Conv2d:
+    conv = nn.Conv2d(cin, cout, 1)
+    nn.init.zeros_(conv.weight)
+    nn.init.zeros_(conv.bias)  # type: ignore[arg-type]
+    return conv
+
+
 class Level(nn.Module):
     """One resolution of the U-Net's down or up path: fusion, residual blocks, attention."""
 
@@ -142,17 +181,35 @@ class Level(nn.Module):
         emb_dim: int,
         text_dim: int,
         fuse_width: int | None,
+        role: str = "down",
     ) -> None:
         """``cins``: each block's input channels (skips included); ``fuse_width``: the incoming
-        channels, where the object features are fused (None: no fusion here)."""
+        channels, where the object features are fused (None: no fusion here); ``role``: down,
+        mid or up (where a control network's features enter, ``Variant.injection``)."""
         super().__init__()
         u = cfg.unet
         fuse = cfg.spec.object_features and fuse_width is not None
         self.fusion = ObjectFusion(cfg.object_dim, fuse_width) if fuse and fuse_width else None
         self.blocks = nn.ModuleList(ResBlock(cin, cout, emb_dim, u.groups) for cin in cins)
         # Attention once a level, after its last block: most of the cost is in the convolutions.
-        self.spatial = SpatialAttention(cout, u.heads, text_dim) if level in u.attention_levels else None
+        text = text_dim if cfg.spec.text else None
+        self.spatial = SpatialAttention(cout, u.heads, text) if level in u.attention_levels else None
         self.temporal = TemporalAttention(cout, u.heads, emb_dim) if level in u.temporal_levels else None
+        # The control network's features at this level (u.widths[level] channels), as the variant
+        # injects them:
+        injection, width = cfg.spec.injection, u.widths[level]
+        # adapter (MotionCtrl): added to the encoder's features as a down level starts, plainly initialised;
+        self.adapter = nn.Conv2d(width, cins[0], 1) if injection == "adapter" and role == "down" else None
+        # adaptive-norm (Tora): a scale and shift before every block of every level, starting at none;
+        norm = injection == "adaptive-norm"
+        self.modulation = nn.ModuleList(_zero_conv(width, 2 * cin) for cin in cins) if norm else None
+        # controlnet (DragAnything, LeviTor): zero-initialised residuals on each skip and the middle.
+        self.residuals = (
+            nn.ModuleList(_zero_conv(width, cout) for _ in cins)
+            if injection == "controlnet" and role in ("down", "mid")
+            else None
+        )
+        self.role = role
 
     def forward(
         self, h: torch.Tensor, ctx: dict[str, torch.Tensor], skips: list[torch.Tensor] | None
@@ -160,17 +217,28 @@ class Level(nn.Module):
         """Runs the level; on the way up ``skips`` are popped and concatenated before each block."""
         if self.fusion is not None:
             h = self.fusion(h, ctx[f"objects{h.shape[-1]}"])
+        control = ctx.get(f"control{h.shape[-1]}")
+        if self.adapter is not None:
+            h = h + self.adapter(control)
         outs = []
         for k, block in enumerate(self.blocks):
             if skips is not None:
                 h = torch.cat([h, skips.pop()], 1)
+            if self.modulation is not None:
+                scale, shift = self.modulation[k](control).chunk(2, 1)
+                h = h * (1 + scale) + shift
             h = block(h, ctx["emb"])
             if k == len(self.blocks) - 1:
                 if self.spatial is not None:
-                    h = self.spatial(h, ctx["text"], ctx["text_valid"])
+                    h = self.spatial(h, ctx.get("text"), ctx.get("text_valid"))
                 if self.temporal is not None:
                     h = self.temporal(h, ctx["frame_emb"], ctx["mask"])
-            outs.append(h)
+            if self.residuals is None:
+                outs.append(h)
+            elif self.role == "mid":
+                h = h + self.residuals[k](control)
+            else:  # the skip carries the residual, the path down does not (as in ControlNet)
+                outs.append(h + self.residuals[k](control))
         return h, outs
 
 
@@ -193,8 +261,18 @@ class Draw2ActUNet(nn.Module):
         self.frame = nn.Sequential(nn.Linear(w[0], emb_dim), nn.SiLU(), nn.Linear(emb_dim, emb_dim))
         self.reference_frame = nn.Parameter(torch.zeros(emb_dim))
         text_width = w[-1]
-        self.text_proj = nn.Sequential(
-            nn.Linear(text_dim, text_width), nn.GELU(approximate="tanh"), nn.Linear(text_width, text_width)
+        self.text_proj = (
+            nn.Sequential(
+                nn.Linear(text_dim, text_width),
+                nn.GELU(approximate="tanh"),
+                nn.Linear(text_width, text_width),
+            )
+            if cfg.spec.text
+            else None  # no prompt: no prompt attention either
+        )
+        kind = cfg.spec.control
+        self.control = (
+            ControlEncoder(CONTROLS[kind] + (c if kind == "entity" else 0), tuple(w)) if kind else None
         )
         # A generated frame holds every modality as channels, or (modalities along time, the paper's
         # layout) one modality: then the sequence has M frames a time step, told apart by an embedding.
@@ -220,7 +298,7 @@ class Draw2ActUNet(nn.Module):
                 cin = w[level + 1]
         last = len(w) - 1
         # The last down level fused the objects at this resolution already.
-        self.mid = Level([w[-1]], w[-1], cfg, last, emb_dim, text_width, fuse_width=None)
+        self.mid = Level([w[-1]], w[-1], cfg, last, emb_dim, text_width, fuse_width=None, role="mid")
         self.up = nn.ModuleList()
         self.upsample = nn.ModuleList()
         for level in reversed(range(len(w))):
@@ -229,7 +307,8 @@ class Draw2ActUNet(nn.Module):
             for _ in range(u.blocks):
                 cins.append(cin + skip_widths.pop())
                 cin = width
-            self.up.append(Level(cins, width, cfg, level, emb_dim, text_width, fuse_width=incoming))
+            up = Level(cins, width, cfg, level, emb_dim, text_width, fuse_width=incoming, role="up")
+            self.up.append(up)
             if level > 0:
                 self.upsample.append(nn.Conv2d(width, w[level - 1], 3, padding=1))
                 cin = w[level - 1]
@@ -257,6 +336,14 @@ class Draw2ActUNet(nn.Module):
         mask[:, 0, 1:] = False
         return mask
 
+    def _per_frame(self, maps: torch.Tensor, modalities: int) -> torch.Tensor:
+        """(B, C, T, h, w) maps of the generated frames -> (B * F, C, h, w) in the sequence's
+        frame order: zero on the reference frame, repeated for each modality's frame."""
+        if self.along_time:
+            maps = maps.repeat(1, 1, modalities, 1, 1)
+        y = torch.cat([torch.zeros_like(maps[:, :, :1]), maps], 2)
+        return y.permute(0, 2, 1, 3, 4).flatten(0, 1)
+
     def forward(
         self,
         noisy: torch.Tensor,
@@ -267,6 +354,7 @@ class Draw2ActUNet(nn.Module):
         objects: torch.Tensor | None = None,
         base: torch.Tensor | None = None,
         frames: torch.Tensor | None = None,
+        control: torch.Tensor | None = None,
     ) -> torch.Tensor:
         """Predicts the clean latents of the given frames.
 
@@ -278,6 +366,8 @@ class Draw2ActUNet(nn.Module):
             objects: (B, object_dim, T, h, w) object features at these frames (full variant).
             base: (B, M, C, h, w) normalised latents of the first frame (required).
             frames: (B, T) the frames' indices in 1 .. N-1 (default: 1 .. T).
+            control: (B, channels, T, h, w) control maps at these frames (the seed baselines'
+                variants, ``Variant.control``).
 
         Returns:
             (B, M, C, T, h, w) predicted clean latents: ``base`` plus the network's change.
@@ -316,19 +406,20 @@ class Draw2ActUNet(nn.Module):
             "frame_emb": frame_emb.reshape(b * f, -1),
             "mask": self.temporal_mask(frames),
         }
-        txt = self.text_proj(text)
-        ctx["text"] = txt.repeat_interleave(f, 0)
-        ctx["text_valid"] = text_valid.repeat_interleave(f, 0)
+        if self.text_proj is not None:
+            ctx["text"] = self.text_proj(text).repeat_interleave(f, 0)
+            ctx["text_valid"] = text_valid.repeat_interleave(f, 0)
         if cfg.spec.object_features:
             if objects is None:
                 raise ValueError("the full variant needs object features")
-            if self.along_time:
-                objects = objects.repeat(1, 1, m, 1, 1)  # the same features for every modality's frame
-            y = torch.cat([torch.zeros_like(objects[:, :, :1]), objects], 2)  # nothing on the reference
-            y = y.permute(0, 2, 1, 3, 4).reshape(b * f, -1, hh, ww)
+            y = self._per_frame(objects, m)
             for level in range(len(cfg.unet.widths)):
                 size = hh // 2**level
                 ctx[f"objects{size}"] = y if level == 0 else F.adaptive_avg_pool2d(y, size)
+        if self.control is not None:
+            if control is None:
+                raise ValueError(f"the {cfg.variant} variant needs its control maps")
+            ctx.update(self.control(self._per_frame(control, m).to(h.dtype)))
 
         skips: list[torch.Tensor] = []
         for level, down in enumerate(self.down):

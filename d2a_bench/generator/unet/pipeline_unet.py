@@ -142,7 +142,22 @@ class Draw2ActPipeline:
             "text_valid": torch.from_numpy(np.stack([p.valid for p in prompts])),
             "objects": objects,
             "base": base,
+            "control": self._control(conditions, base),
         }
+
+    def _control(self, conditions: list[Conditions], base: torch.Tensor) -> torch.Tensor | None:
+        """(B, channels, N - 1, g, g) the variant's control maps; ``entity``: the heat map times
+        the entity's features (the first frame's normalised RGB latents averaged over the object's
+        cells, DragAnything's pooled entity representation), then the heat map."""
+        kind = self.config.spec.control
+        if kind is None:
+            return None
+        maps = torch.from_numpy(np.stack([c.control for c in conditions]))  # type: ignore[misc]
+        if kind != "entity":
+            return maps
+        cells = torch.from_numpy(np.stack([c.mask_cells for c in conditions]))  # type: ignore[misc]
+        entity = (base[:, 0] * cells[:, None]).sum((2, 3)) / cells.sum((1, 2)).clamp_min(1e-6)[:, None]
+        return torch.cat([maps * entity[:, :, None, None, None], maps], 1)
 
     @torch.no_grad()
     def sample_latents(
@@ -163,7 +178,14 @@ class Draw2ActPipeline:
         for t in scheduler.timesteps:
             with self.precision.autocast():
                 pred = self.model(
-                    x, t.expand(b), c["reference"], c["text"], c["text_valid"], c["objects"], c["base"]
+                    x,
+                    t.expand(b),
+                    c["reference"],
+                    c["text"],
+                    c["text_valid"],
+                    c["objects"],
+                    c["base"],
+                    control=c["control"],
                 )
             x = scheduler.step(pred.float(), t, x).prev_sample
         return x.cpu()

@@ -114,8 +114,9 @@ def latent_set(data: VideoSet, pipe: Draw2ActPipeline, progress: bool, set_stats
     for start in range(0, len(data.cases), 32):
         conditions = [case_conditions(c, pipe.config, pipe.objects) for c in data.cases[start : start + 32]]
         chunk = pipe.condition_tensors(conditions)
-        if chunk["objects"] is not None:
-            chunk["objects"] = chunk["objects"].half()
+        for key in ("objects", "control"):
+            if chunk[key] is not None:
+                chunk[key] = chunk[key].half()  # type: ignore[union-attr]
         chunks.append(chunk)
     cond: dict[str, torch.Tensor | None] = {
         k: None if chunks[0][k] is None else torch.cat([c[k] for c in chunks])  # type: ignore[misc]
@@ -155,10 +156,10 @@ def training_batch(lat: LatentSet, cfg: GeneratorConfig, batch: int, gen: torch.
     videos = lat.videos[idx]
     x0 = torch.stack([videos[k][:, :, offsets[k]] for k in range(batch)])
     cond = {k: None if v is None else v[idx] for k, v in lat.cond.items()}
-    objects = cond["objects"]
-    if objects is not None:
-        objects = torch.stack([objects[k][:, offsets[k]] for k in range(batch)])  # one step a frame
-        cond["objects"] = objects.float()
+    for key in ("objects", "control"):  # (B, channels, N - 1, h, w): one step a frame
+        per_frame = cond[key]
+        if per_frame is not None:
+            cond[key] = torch.stack([per_frame[k][:, offsets[k]] for k in range(batch)]).float()
     where = torch.stack([lat.objects[i][offsets[k]] for k, i in enumerate(idx.tolist())])
     return TrainingBatch(x0, offsets + 1, cond, where, lat.grasp[idx])
 
@@ -355,7 +356,16 @@ def _train(
         c = {k: None if v is None else v[mine].to(workers.device) for k, v in drawn.cond.items()}
         xt = schedule.add_noise(x0, noise, t)
         with precision.autocast():
-            pred = net(xt, t, c["reference"], c["text"], c["text_valid"], c["objects"], c["base"], frames)
+            inputs = (
+                c["reference"],
+                c["text"],
+                c["text_valid"],
+                c["objects"],
+                c["base"],
+                frames,
+                c["control"],
+            )
+            pred = net(xt, t, *inputs)
         assert c["base"] is not None
         # What moves weighs more: most of a frame is the static scene of the first frame.
         moving = (x0 - c["base"][:, :, :, None]).abs().amax((1, 2), keepdim=True) > train.change_threshold

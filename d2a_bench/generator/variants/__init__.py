@@ -1,6 +1,10 @@
 """The conditioning schemes the generator can be trained with: one file each, registered here.
 
-To add one (say a seed baseline's own conditioning), write ``variants/<name>.py`` defining
+The seed baselines' conditioning schemes (``tora-sim`` ...) are re-implementations on the
+tiny U-Net, registered twice: as the baseline makes it (RGB only, the paper's protocol) and with
+depth generated alongside (``-rgbd``, equal modality with ``full``).
+
+To add one, write ``variants/<name>.py`` defining
 ``VARIANT = Variant(name=..., ...)`` (a subclass of :class:`Variant` where a flag is not enough),
 and add it to the tuple below; ``train-generator --variant <name>`` then trains it, and
 ``--method ours --method-option variant=<name>`` scores it.
@@ -8,22 +12,37 @@ and add it to the tuple below; ``train-generator --variant <name>`` then trains 
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.generator.variants import (
+    draganything_sim,
     first_frame,
     first_frame_depth,
     full,
+    levitor_sim,
+    motionctrl_sim,
     point,
+    tora_sim,
     trajectory_2d,
     trajectory_3d,
 )
 from d2a_bench.generator.variants.base import Variant, strip_coordinates
 
+
+def with_depth(variant: Variant) -> Variant:
+    """A baseline's scheme with the depth video generated alongside (the equal-modality protocol)."""
+    return replace(variant, name=f"{variant.name}-rgbd", depth=True, label=f"{variant.label} + depth")
+
+
+_ABLATIONS = (first_frame, first_frame_depth, point, trajectory_2d, trajectory_3d, full)
+_BASELINES = tuple(m.VARIANT for m in (tora_sim, motionctrl_sim, draganything_sim, levitor_sim))
+
 VARIANTS: dict[str, Variant] = {
-    module.VARIANT.name: module.VARIANT
-    for module in (first_frame, first_frame_depth, point, trajectory_2d, trajectory_3d, full)
+    v.name: v for v in (*(m.VARIANT for m in _ABLATIONS), *_BASELINES, *map(with_depth, _BASELINES))
 }
-"""The registry, weakest conditioning first (the order of the paper's tables); ``full`` is Draw2Act."""
+"""The registry: the paper's ablations weakest first (its tables' order; ``full`` is Draw2Act),
+then the seed baselines' schemes, RGB and ``-rgbd``."""
 
 
 def get_variant(name: str) -> Variant:

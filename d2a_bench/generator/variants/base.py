@@ -18,6 +18,19 @@ if TYPE_CHECKING:
 
     from d2a_bench.conditioning.case import Case
 
+CONTROLS = {
+    "displacement": 2,  # dx, dy of the trajectory's step, Gaussian-spread (Tora, MotionCtrl)
+    "entity": 1,  # a Gaussian heat map at the point, plus the entity's features (DragAnything)
+    "depth-points": 2,  # K-means control points with their relative depth, and presence (LeviTor)
+}
+"""Control map kinds and their channels (``entity`` adds the latent channels: the features)."""
+
+INJECTIONS = ("adaptive-norm", "adapter", "controlnet")
+"""``adaptive-norm``: a scale and shift of the features at every level (Tora's motion-guidance
+fuser); ``adapter``: multi-scale features added to the encoder's (MotionCtrl's object motion
+control module); ``controlnet``: an encoder whose zero-initialised residuals are added to the
+skip connections and the middle (DragAnything, LeviTor)."""
+
 _POINT = re.compile(r" (at|to) (blue|red|green) point \(\d+, \d+\)")
 
 
@@ -50,11 +63,30 @@ class Variant:
     """Keep the prompt's pixel coordinates (the first-frame rows see no point information)."""
     label: str
     """How tables and model cards name it."""
+    text: bool = True
+    """Prompted at all (DragAnything and LeviTor take no text: their U-Net has no prompt attention)."""
+    control: str | None = None
+    """Per-frame control maps a control network reads (``CONTROLS``; the seed baselines' way to
+    take a trajectory, ``conditioning.motion_maps``); None: none (the paper's own variants)."""
+    injection: str | None = None
+    """How the control network's features enter the U-Net (``INJECTIONS``), with ``control``."""
+    reimplements: str | None = None
+    """The published method whose conditioning this re-implements (never the method itself)."""
+
+    def __post_init__(self) -> None:
+        if (self.control is None) != (self.injection is None):
+            raise ValueError(f"variant {self.name}: control and injection go together")
+        if self.control is not None and self.control not in CONTROLS:
+            raise ValueError(f"variant {self.name}: unknown control {self.control!r}")
+        if self.injection is not None and self.injection not in INJECTIONS:
+            raise ValueError(f"variant {self.name}: unknown injection {self.injection!r}")
 
     def reference_image(self, case: Case) -> NDArray[np.uint8]:
         """(H, W, 3) the image the denoiser gets as its reference frame."""
         return case.references[self.reference]
 
     def prompt(self, case: Case) -> str:
-        """The text the denoiser is prompted with."""
+        """The text the denoiser is prompted with ("" for a variant without text)."""
+        if not self.text:
+            return ""
         return case.prompt if self.coordinates_in_prompt else strip_coordinates(case.prompt)
