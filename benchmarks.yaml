@@ -22,14 +22,14 @@ suites:
       # Measured with the judges of issue 27: oracle 10/10 (the judges before it: 8/10), first-frame 0/10.
       oracle: {min_success: 0.9}        # upper bound: ground-truth video
       first-frame: {max_success: 0.1}   # lower bound: nothing moves
-      # The shipped generator (full.pt, the video U-Net). Measured: 9/10 with the judges of issue 27
-      # reading in windows (8/10 in one pass; the judges before it: 7/10, Wilson 39.7-89.2),
-      # trajectory L1 7.90 px, depth PSNR 26.3 dB
-      # (bfloat16, AMX); float32 (AVX2), the judges before: the same 7 cases, 8.18 px, 26.3 dB. Ten cases are noisy, so the success floor
-      # sits well below (a generator that stops moving the arm scores 0/10); the depth floor
-      # catches one that falls back to copying the first frame (15.59 dB on these cases), the
-      # trajectory ceiling one that loses the objects (first-frame: 14.71 px).
-      ours: {min_success: 0.4, min_depth_psnr_db: 22.0, max_traj_l1_px: 12.0}
+      # The shipped generator (full.pt, issue 28's recipe G, 1 pass). Measured: 8/10 (Wilson
+      # 49.0-94.3; not lifted 2), trajectory L1 3.79 px, tracker found 0.914, depth PSNR 26.7 dB
+      # (bfloat16, AMD EPYC with AVX-512 BF16); the previous release (8 passes): 9/10, 7.90 px.
+      # Ten cases are noisy, so the success floor sits well below (a generator that stops moving
+      # the arm scores 0/10); the depth floor catches one that falls back to copying the first
+      # frame (15.59 dB on these cases), the trajectory ceiling and the found floor one that
+      # loses the objects (first-frame: 14.71 px).
+      ours: {min_success: 0.4, min_depth_psnr_db: 22.0, max_traj_l1_px: 7.0, min_tracker_found: 0.7}
   standard:
     env: D2A-PickPlace-v0
     seed: 2000000
@@ -41,11 +41,12 @@ suites:
       oracle: {min_success: 0.97}
       first-frame: {max_success: 0.02}
       mismatched: {max_success: 0.02}
-      # The shipped generator: 91/100 (Wilson 83.8-95.2) with the judges of issue 27, trajectory
-      # L1 8.75 px, depth PSNR 26.6 dB (bfloat16, AMX; float32 on AMX: the same 91 cases); the
-      # judges before it: 88/100 on the same videos, and 87/100, 8.81 px, 26.6 dB in float32
-      # (AVX2). The floor sits below the interval.
-      ours: {min_success: 0.8, min_depth_psnr_db: 22.0, max_traj_l1_px: 11.0}
+      # The shipped generator (issue 28's recipe G, 1 pass): 90/100 (Wilson 82.6-94.5), trajectory
+      # L1 2.74 px, tracker found 0.916, depth PSNR 26.9 dB (bfloat16, AMD EPYC with AVX-512 BF16;
+      # float32: the same 90 cases, 2.81 px, 0.913, 26.9 dB). The previous release (8 passes):
+      # 91/100, 8.75 px, found 0.42. The floors sit below the interval; the trajectory ceiling and
+      # the found floor catch a generator that loses the objects again (first-frame: 15.17 px).
+      ours: {min_success: 0.8, min_depth_psnr_db: 22.0, max_traj_l1_px: 5.0, min_tracker_found: 0.8}
   standard-320:
     env: D2A-PickPlace-320-v0
     seed: 2000000
