@@ -25,6 +25,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import shlex
 import subprocess
 import sys
 import time
@@ -50,6 +51,17 @@ def _val_joint_mae(checkpoint: Path) -> float | None:
     state = load_checkpoint(checkpoint)["state"]
     vals = [e["val_policy_joint_mae_rad"] for e in state["log"] if "val_policy_joint_mae_rad" in e]
     return vals[-1] if vals else None
+
+
+def _training_cpu(checkpoint: Path) -> dict[str, float]:
+    """The run's recorded CPU minutes: the denoiser's, and the shared autoencoder stage's."""
+    from d2a_bench.checkpoint_io import load_checkpoint
+
+    state = load_checkpoint(checkpoint)["state"]
+    return {
+        "denoiser_cpu_min": state.get("cpu_s", 0.0) / 60,
+        "autoencoder_cpu_min": state.get("autoencoder", {}).get("cpu_s", 0.0) / 60,
+    }
 
 
 def _verdict(better: bool, equal: bool) -> str:
@@ -110,10 +122,16 @@ def main() -> None:
     parser.add_argument("--val-cases", type=int, default=8, help="validation cases sampled (default 8)")
     parser.add_argument("--val-every", type=int, default=1500, help="steps between validations")
     parser.add_argument("--work", required=True, help="checkpoints and evaluation runs go here")
-    parser.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated (default: all six)")
+    parser.add_argument("--variants", default=",".join(VARIANTS), help="comma-separated (default: all)")
     parser.add_argument("--suite", default="standard")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--keep", help="copy finished results.json here as <variant>.json; count those there")
+    parser.add_argument(
+        "--train-args",
+        default="",
+        help="more train-generator flags, the same for every variant, as one string (the shipped "
+        "recipe's: see the README); recorded with each kept result",
+    )
     args = parser.parse_args()
 
     work = Path(args.work)
@@ -132,6 +150,7 @@ def main() -> None:
         start = time.monotonic()
         train = ["train-generator", "--data", args.data, "--out", str(ckpt), "--variant", variant]
         train += ["--steps", str(args.steps), "--autoencoder-from", args.autoencoder_from, "--device", "cpu"]
+        train += shlex.split(args.train_args)
         if args.val:
             train += [
                 "--val",
@@ -162,7 +181,12 @@ def main() -> None:
         if keep is not None:
             keep.mkdir(parents=True, exist_ok=True)
             doc = json.loads(runs[variant].read_text())
-            doc["ablation"] = {"steps": args.steps, "val_policy_joint_mae_rad": _val_joint_mae(ckpt)}
+            doc["ablation"] = {
+                "steps": args.steps,
+                "train_args": args.train_args,
+                "val_policy_joint_mae_rad": _val_joint_mae(ckpt),
+                **_training_cpu(ckpt),
+            }
             (keep / f"{variant}.json").write_text(json.dumps(doc, indent=1))
 
     results: dict[str, dict[str, Any]] = {}
