@@ -99,11 +99,13 @@ def _restart(restart: dict[str, Any]) -> str:
         f"- restarted at step {restart['step']} from the release `{restart['from']}` ({restart['weights']}, "
         f"{restart['optimizer']} optimizer)"
     )
-    changed = {k: v for k, v in restart.get("changed", {}).items() if k not in _BOOKKEEPING}
-    if not changed:
+    changed = restart.get("changed", {})
+    learned = [k for k in changed if k not in _BOOKKEEPING]
+    if not learned:
         return head + ": its resumable checkpoint was lost"
-    every = {**changed, **{k: v for k, v in restart["changed"].items() if k == "steps"}}
-    return head + ", trained on with " + ", ".join(f"{k} {a!r} -> {b!r}" for k, (a, b) in every.items())
+    shown = learned + [k for k in ("steps",) if k in changed]
+    steps = ", ".join(f"{k} {changed[k][0]!r} -> {changed[k][1]!r}" for k in shown)
+    return f"{head}, trained on with {steps}"
 
 
 def _precision(state: dict[str, Any], cfg: dict[str, Any]) -> str:

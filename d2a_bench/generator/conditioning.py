@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from d2a_bench.camera import relative_depth
 from d2a_bench.conditioning.case import Case
 from d2a_bench.conditioning.motion_maps import (
     depth_point_maps,
@@ -76,10 +77,10 @@ def case_conditions(case: Case, config: GeneratorConfig, encoder: ObjectEncoder 
             m = case.mask.astype(np.float32)
             cells = m.reshape(grid, case.height // grid, grid, case.width // grid).mean((1, 3))
         else:
-            # The case's d is the depth at the mask centre with the case's near/far: the point
-            # maps take the first depth frame in the same terms.
-            rel = (case.first_depth_m - case.depth_near_m) / (case.depth_far_m - case.depth_near_m)
-            control = depth_point_maps(case.trajectory, case.mask, np.clip(rel, 0.0, 1.0), grid)
+            # The case's d is relative to the case's near/far: the point maps take the first depth
+            # frame in the same terms.
+            rel = relative_depth(case.first_depth_m, case.depth)
+            control = depth_point_maps(case.trajectory, case.mask, rel, grid)
     return Conditions(
         spec.reference_image(case), prompt, features, case.first_rgb, first_depth, control, cells
     )
