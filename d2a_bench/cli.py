@@ -132,6 +132,7 @@ def _train_generator(args: argparse.Namespace) -> int:
         ("object_loss_weight", args.object_loss_weight),
         ("grasp_loss_weight", args.grasp_loss_weight),
         ("sampler_timesteps", args.sampler_timesteps or None),
+        ("threads", args.threads),
     )
     config, train = training_preset(
         args.config,
@@ -488,6 +489,12 @@ def _parser_train_generator(sub: Subcommands) -> None:
         type=float,
         help="extra denoiser loss weight on the frames from 4 before the gripper closes to 2 after "
         "(default 0: none)",
+    )
+    p.add_argument(
+        "--threads",
+        type=int,
+        help="torch threads of this process (default: GeneratorTrainConfig.threads, 2); "
+        "1 lets two trainings share 2 cores",
     )
     p.add_argument(
         "--sampler-timesteps",
