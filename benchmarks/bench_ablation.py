@@ -17,7 +17,10 @@ measures; nothing is tuned toward the ordering.
 
 ``--keep DIR`` copies each finished evaluation's ``results.json`` to ``DIR/<variant>.json``
 and counts the variants already there, so the table can be completed over several sittings
-(or machines) without keeping the training checkpoints.
+(or machines) without keeping the training checkpoints. ``--trained VARIANT=CHECKPOINT`` scores
+a checkpoint already trained with the same recipe as that variant's row instead of training
+one (issue 29's ``full`` row is the shipped ``full.pt``: ``--trained full=full``); its record
+then carries the checkpoint's own steps and CPU minutes and names where it came from.
 """
 
 from __future__ import annotations
@@ -41,6 +44,25 @@ ORDER = ("full", "trajectory-3d", "trajectory-2d", "point", "first-frame")
 def run(argv: list[str]) -> None:
     print("$ d2a-bench " + " ".join(argv), flush=True)
     subprocess.run([sys.executable, "-m", "d2a_bench", *argv], check=True)
+
+
+def _trained(pairs: list[str]) -> dict[str, Path]:
+    """``--trained VARIANT=CHECKPOINT`` (a path or a shipped generator's name) as variant -> path."""
+    from d2a_bench.generator.checkpoint import resolve_generator
+
+    out = {}
+    for pair in pairs:
+        variant, sep, where = pair.partition("=")
+        if not sep or not where:
+            raise SystemExit(f"--trained {pair!r}: expected VARIANT=CHECKPOINT")
+        out[variant.strip()] = Path(resolve_generator(where.strip()))
+    return out
+
+
+def _steps(checkpoint: Path) -> int:
+    from d2a_bench.checkpoint_io import load_checkpoint
+
+    return int(load_checkpoint(checkpoint)["state"]["step"])
 
 
 def _val_joint_mae(checkpoint: Path) -> float | None:
@@ -111,6 +133,23 @@ def ordering_lines(results: dict[str, dict[str, Any]]) -> list[str]:
     return lines
 
 
+def _train(args: argparse.Namespace, variant: str, ckpt: Path) -> None:
+    """One row's ``train-generator`` run (resumes an interrupted one at ``ckpt``)."""
+    train = ["train-generator", "--data", args.data, "--out", str(ckpt), "--variant", variant]
+    train += ["--steps", str(args.steps), "--autoencoder-from", args.autoencoder_from, "--device", "cpu"]
+    train += shlex.split(args.train_args)
+    if args.val:
+        train += [
+            "--val",
+            args.val,
+            "--val-cases",
+            str(args.val_cases),
+            "--val-every",
+            str(args.val_every),
+        ]
+    run(train)
+
+
 def main() -> None:
     from d2a_bench.generator.variants import VARIANTS
 
@@ -132,12 +171,22 @@ def main() -> None:
         help="more train-generator flags, the same for every variant, as one string (the shipped "
         "recipe's: see the README); recorded with each kept result",
     )
+    parser.add_argument(
+        "--trained",
+        action="append",
+        default=[],
+        metavar="VARIANT=CHECKPOINT",
+        help="score this checkpoint, trained with the same recipe, as the variant's row instead of "
+        "training one (repeatable; e.g. full=full, the shipped full.pt)",
+    )
     args = parser.parse_args()
+    trained = _trained(args.trained)
 
     work = Path(args.work)
     keep = Path(args.keep) if args.keep else None
     variants = [v.strip() for v in args.variants.split(",") if v.strip()]
     unknown = [v for v in variants if v not in VARIANTS]
+    unknown += [v for v in trained if v not in VARIANTS]
     if unknown:
         parser.error(f"unknown variants {unknown}; choose from {', '.join(VARIANTS)}")
     runs: dict[str, Path] = {}
@@ -146,21 +195,10 @@ def main() -> None:
         if keep is not None and (keep / f"{variant}.json").is_file():
             print(f"{variant}: kept results in {keep}, skipped", flush=True)
             continue
-        ckpt = work / f"{variant}.pt"
+        ckpt = trained.get(variant, work / f"{variant}.pt")
         start = time.monotonic()
-        train = ["train-generator", "--data", args.data, "--out", str(ckpt), "--variant", variant]
-        train += ["--steps", str(args.steps), "--autoencoder-from", args.autoencoder_from, "--device", "cpu"]
-        train += shlex.split(args.train_args)
-        if args.val:
-            train += [
-                "--val",
-                args.val,
-                "--val-cases",
-                str(args.val_cases),
-                "--val-every",
-                str(args.val_every),
-            ]
-        run(train)
+        if variant not in trained:
+            _train(args, variant, ckpt)
         minutes[variant] = (time.monotonic() - start) / 60
         out = work / f"eval-{variant}"
         run(
@@ -182,10 +220,11 @@ def main() -> None:
             keep.mkdir(parents=True, exist_ok=True)
             doc = json.loads(runs[variant].read_text())
             doc["ablation"] = {
-                "steps": args.steps,
+                "steps": _steps(ckpt) if variant in trained else args.steps,
                 "train_args": args.train_args,
                 "val_policy_joint_mae_rad": _val_joint_mae(ckpt),
                 **_training_cpu(ckpt),
+                **({"trained": str(ckpt)} if variant in trained else {}),
             }
             (keep / f"{variant}.json").write_text(json.dumps(doc, indent=1))
 

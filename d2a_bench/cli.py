@@ -609,7 +609,9 @@ def _parser_evaluate(sub: Subcommands) -> None:
 def _parser_report(sub: Subcommands) -> None:
     """Adds ``d2a-bench report`` and its arguments."""
     p = sub.add_parser("report", help="merge evaluation runs into one table, plot and paired comparison")
-    p.add_argument("dirs", nargs="+", help="results folders of d2a-bench evaluate")
+    p.add_argument(
+        "dirs", nargs="+", help="results folders of d2a-bench evaluate, or their results.json files"
+    )
     p.add_argument(
         "--out", help="write report.md, report.png and report.json here (with --table: table.md, table.tex)"
     )

@@ -8,7 +8,9 @@ VBench's motion smoothness is computed with linear interpolation in place of AMT
 (a column no row has is left out and named below the table; a row without it reads ``n/a``;
 never estimated); temporal flickering; the object's trajectory error in
 pixels on 128x128 frames (the paper's is on its own resolution); replay success. Depth
-SSIM and PSNR follow for the rows that generate depth.
+SSIM and PSNR follow for the rows that generate depth; after success, each row's failure
+reasons and, for runs that carry a training record (``benchmarks/bench_ablation.py --keep``
+writes one as ``ablation``), the denoiser's steps and the training's CPU minutes.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from d2a_bench.errors import InvalidArgumentError
-from d2a_bench.evaluation.report import load_results, paired
+from d2a_bench.evaluation.report import distinct_labels, load_results, paired
 
 COLUMNS: tuple[tuple[str, str, str, str], ...] = (
     # (results.json key, Markdown heading, LaTeX heading, format)
@@ -48,6 +50,10 @@ class TableRow:
     only_reference: int | None = None
     only_this: int | None = None
     p_value: float | None = None
+    failures: dict[str, int] | None = None
+    """Failed cases by reason (``results.json``'s ``failure_reasons``)."""
+    training: dict[str, Any] | None = None
+    """The run's training record (``steps``, ``denoiser_cpu_min``, ``autoencoder_cpu_min``), if any."""
 
 
 def reference_index(runs: list[dict[str, Any]]) -> int:
@@ -75,27 +81,11 @@ def table_rows(runs: list[dict[str, Any]], reference: int | None = None) -> list
                 only_reference=None if test is None else test["only_a"],
                 only_this=None if test is None else test["only_b"],
                 p_value=None if test is None else test["p_value"],
+                failures=r.get("failure_reasons"),
+                training=r.get("ablation"),
             )
         )
     return rows
-
-
-def distinct_labels(runs: list[dict[str, Any]]) -> list[str]:
-    """Each run's method label, followed where several runs share it by the ``method_config``
-    entries that tell them apart (a checkpoint's digest, sampler steps, dtype) and the judge."""
-    out = []
-    for r in runs:
-        twins = [o for o in runs if o["method_label"] == r["method_label"]]
-        if len(twins) == 1:
-            out.append(r["method_label"])
-            continue
-        keys = sorted({k for o in twins for k in o.get("method_config", {})})
-        differ = [k for k in keys if len({str(o.get("method_config", {}).get(k)) for o in twins}) > 1]
-        parts = [f"{k} {r.get('method_config', {}).get(k)}" for k in differ]
-        if len({tuple(o.get("policies", [])) for o in twins}) > 1:
-            parts.append(f"judge {', '.join(r.get('policies', []))}")
-        out.append(f"{r['method_label']} [{'; '.join(parts)}]" if parts else r["method_label"])
-    return out
 
 
 def _columns(rows: list[TableRow]) -> tuple[tuple[str, str, str, str], ...]:
@@ -134,6 +124,33 @@ def _test(row: TableRow, latex: bool = False) -> str:
     return f"{row.only_reference} / {row.only_this}, {p} = {row.p_value:.2g}"
 
 
+def _failures(row: TableRow) -> str:
+    """``not lifted 6, dropped 2``, most frequent first; ``none`` for a run without failures."""
+    if row.failures is None:
+        return "n/a"
+    counts = sorted(row.failures.items(), key=lambda kv: (-kv[1], kv[0]))
+    return ", ".join(f"{reason} {n}" for reason, n in counts if n) or "none"
+
+
+def _training(rows: list[TableRow]) -> bool:
+    return any(r.training for r in rows)
+
+
+def _training_cells(row: TableRow) -> list[str]:
+    """Steps and the CPU minutes of the denoiser plus the autoencoder stage it was given."""
+    t = row.training or {}
+    if not t:
+        return ["n/a", "n/a"]
+    cpu = t.get("denoiser_cpu_min", 0.0) + t.get("autoencoder_cpu_min", 0.0)
+    return [str(t.get("steps", "n/a")), f"{cpu:.1f}"]
+
+
+_TRAINING_NOTE = (
+    " Steps: the denoiser's; CPU-min: process CPU minutes of the denoiser's training plus the shared "
+    "autoencoder stage's, on the machine that trained the row (the records name it)."
+)
+
+
 def _reference(rows: list[TableRow]) -> TableRow:
     return next(r for r in rows if r.reference)
 
@@ -141,16 +158,22 @@ def _reference(rows: list[TableRow]) -> TableRow:
 def markdown_table(rows: list[TableRow]) -> str:
     """The table in Markdown, with a line on what the last column counts."""
     columns = _columns(rows)
-    head = ["Method", *(c[1] for c in columns), "Success [%] (95 % CI) ↑", "paired: only ref. / only row"]
+    training = _training(rows)
+    head = ["Method", *(c[1] for c in columns), "Success [%] (95 % CI) ↑", "Failures"]
+    head += ["Steps", "CPU-min"] if training else []
+    head += ["paired: only ref. / only row"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         rate, ci = _success(r)
-        cells = [r.label, *(_cell(r.values[c[0]], c[3]) for c in columns), f"{rate} ({ci})"]
+        cells = [r.label, *(_cell(r.values[c[0]], c[3]) for c in columns), f"{rate} ({ci})", _failures(r)]
+        cells += _training_cells(r) if training else []
         lines.append("| " + " | ".join([*cells, _test(r)]) + " |")
     lines += [
         "",
         f"Reference: {_reference(rows).label}. Paired on shared seeds: the seeds only the reference "
-        "succeeds on / only the row succeeds on, and the exact two-sided sign test's p." + _left_out(rows),
+        "succeeds on / only the row succeeds on, and the exact two-sided sign test's p."
+        + (_TRAINING_NOTE if training else "")
+        + _left_out(rows),
     ]
     return "\n".join(lines) + "\n"
 
@@ -166,11 +189,14 @@ def latex_escape(text: str) -> str:
 def latex_table(rows: list[TableRow], caption: str = "") -> str:
     """A ``table*`` environment in the paper's column order (booktabs rules)."""
     columns = _columns(rows)
-    head = ["Method", *(c[2] for c in columns), r"Success (\%)$\uparrow$", "Paired vs ref."]
+    training = _training(rows)
+    head = ["Method", *(c[2] for c in columns), r"Success (\%)$\uparrow$", "Failures"]
+    head += ["Steps", "CPU-min"] if training else []
+    head += ["Paired vs ref."]
     lines = [
         r"\begin{table*}[t]",
         r"\centering",
-        r"\begin{tabular}{l" + "c" * (len(columns) + 2) + "}",
+        r"\begin{tabular}{l" + "c" * (len(head) - 1) + "}",
         r"\toprule",
         " & ".join(head) + r" \\",
         r"\midrule",
@@ -178,13 +204,15 @@ def latex_table(rows: list[TableRow], caption: str = "") -> str:
     for r in rows:
         rate, ci = _success(r)
         cells = [latex_escape(r.label), *(_cell(r.values[c[0]], c[3]) for c in columns)]
-        cells += [f"{rate} ({ci.replace('-', '--')})", _test(r, latex=True)]
+        cells += [f"{rate} ({ci.replace('-', '--')})", latex_escape(_failures(r))]
+        cells += _training_cells(r) if training else []
+        cells += [_test(r, latex=True)]
         lines.append(" & ".join(cells) + r" \\")
     ref = latex_escape(_reference(rows).label)
     note = (
         f"Success with its 95\\,\\% Wilson interval; paired against {ref} on shared seeds: "
         "seeds only the reference / only the row succeeds on, exact sign test."
-        + latex_escape(_left_out(rows))
+        + latex_escape((_TRAINING_NOTE if training else "") + _left_out(rows))
     )
     lines += [
         r"\bottomrule",

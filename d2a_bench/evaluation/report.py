@@ -207,11 +207,35 @@ def _computed(r: dict[str, Any]) -> str:
     return f" Computed{dtype} on {where}."
 
 
+def distinct_labels(runs: list[dict[str, Any]]) -> list[str]:
+    """Each run's method label, followed where several runs share it by the ``method_config``
+    entries that tell them apart (a checkpoint's digest, sampler steps, dtype) and the judge."""
+    out = []
+    for r in runs:
+        twins = [o for o in runs if o["method_label"] == r["method_label"]]
+        if len(twins) == 1:
+            out.append(r["method_label"])
+            continue
+        keys = sorted({k for o in twins for k in o.get("method_config", {})})
+        differ = [k for k in keys if len({str(o.get("method_config", {}).get(k)) for o in twins}) > 1]
+        parts = [f"{k} {r.get('method_config', {}).get(k)}" for k in differ]
+        if len({tuple(o.get("policies", [])) for o in twins}) > 1:
+            parts.append(f"judge {', '.join(r.get('policies', []))}")
+        out.append(f"{r['method_label']} [{'; '.join(parts)}]" if parts else r["method_label"])
+    return out
+
+
+HORIZONTAL_FROM = 7
+"""From this many runs on, :func:`plot` lays the runs out as rows (labels readable in full)."""
+
+
 def plot(runs: list[dict[str, Any]], path: Path) -> None:
     """Success rate with its 95 % interval, and trajectory error, one bar per run.
 
     Every rate gets a marker and its interval, so a 0 % run is visible; labels are
     wrapped and the layout made to fit them (constrained layout, not tight_layout).
+    From :data:`HORIZONTAL_FROM` runs on the bars lie horizontally, one row per run
+    with its whole label, so a dozen rows stay legible.
     """
     import textwrap
 
@@ -220,35 +244,59 @@ def plot(runs: list[dict[str, Any]], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    labels = [textwrap.fill(r["method_label"].split(" (")[0], 18) for r in runs]
+    horizontal = len(runs) >= HORIZONTAL_FROM
+    if horizontal:
+        labels = [textwrap.fill(label, 48) for label in distinct_labels(runs)]
+    else:
+        labels = [textwrap.fill(r["method_label"].split(" (")[0], 18) for r in runs]
     rate = np.array([100 * r["success_rate"] for r in runs])
     ci = np.array([[100 * r["success_ci95"][0], 100 * r["success_ci95"][1]] for r in runs])
-    yerr = np.clip([rate - ci[:, 0], ci[:, 1] - rate], 0.0, None)  # never negative (rounding)
+    err = np.clip([rate - ci[:, 0], ci[:, 1] - rate], 0.0, None)  # never negative (rounding)
     traj = np.array([np.nan if r["traj_l1_px"] is None else r["traj_l1_px"] for r in runs])
-    fig, (a, b) = plt.subplots(1, 2, figsize=(3.2 + 2.2 * len(runs), 3.6), layout="constrained")
     x = np.arange(len(runs))
-    a.bar(x, rate, color="#4c72b0")
-    a.errorbar(x, rate, yerr=yerr, fmt="o", color="black", markersize=4, capsize=4)
-    for xi, value in zip(x, rate, strict=True):
-        a.annotate(f"{value:.0f} %", (xi, value), textcoords="offset points", xytext=(6, 3), fontsize=8)
-    a.set_xticks(x, labels, fontsize=8)
-    a.set_ylabel("success [%]")
-    a.set_ylim(-4, 104)
+    if horizontal:
+        size = (11.0, 1.3 + 0.5 * len(runs))
+        fig, (a, b) = plt.subplots(1, 2, figsize=size, layout="constrained", sharey=True)
+        a.barh(x, rate, color="#4c72b0")
+        a.errorbar(rate, x, xerr=err, fmt="o", color="black", markersize=4, capsize=4)
+        for xi, value, high in zip(x, rate, ci[:, 1], strict=True):
+            a.annotate(f"{value:.0f} %", (high, xi), textcoords="offset points", xytext=(5, -3), fontsize=8)
+        a.set_yticks(x, labels, fontsize=8)
+        a.invert_yaxis()  # the first run on top
+        a.set_xlabel("success [%]")
+        a.set_xlim(-2, 112)
+        b.barh(x, np.nan_to_num(traj), color="#dd8452")
+        for xi, value in zip(x, traj, strict=True):
+            text = "n/a" if np.isnan(value) else f"{value:.1f}"
+            b.annotate(
+                text, (np.nan_to_num(value), xi), textcoords="offset points", xytext=(3, -3), fontsize=8
+            )
+        b.set_xlabel("trajectory L1 [px]")
+        b.set_xlim(0, max(1.0, float(np.nanmax(traj, initial=0.0))) * 1.2)
+    else:
+        fig, (a, b) = plt.subplots(1, 2, figsize=(3.2 + 2.2 * len(runs), 3.6), layout="constrained")
+        a.bar(x, rate, color="#4c72b0")
+        a.errorbar(x, rate, yerr=err, fmt="o", color="black", markersize=4, capsize=4)
+        for xi, value in zip(x, rate, strict=True):
+            a.annotate(f"{value:.0f} %", (xi, value), textcoords="offset points", xytext=(6, 3), fontsize=8)
+        a.set_xticks(x, labels, fontsize=8)
+        a.set_ylabel("success [%]")
+        a.set_ylim(-4, 104)
+        b.bar(x, np.nan_to_num(traj), color="#dd8452")
+        for xi, value in zip(x, traj, strict=True):
+            text = "n/a" if np.isnan(value) else f"{value:.1f}"
+            b.annotate(
+                text,
+                (xi, np.nan_to_num(value)),
+                textcoords="offset points",
+                xytext=(0, 3),
+                ha="center",
+                fontsize=8,
+            )
+        b.set_xticks(x, labels, fontsize=8)
+        b.set_ylabel("trajectory L1 [px]")
+        b.set_ylim(0, max(1.0, float(np.nanmax(traj, initial=0.0))) * 1.15)
     a.set_title("success (95 % Wilson CI)", fontsize=10)
-    b.bar(x, np.nan_to_num(traj), color="#dd8452")
-    for xi, value in zip(x, traj, strict=True):
-        text = "n/a" if np.isnan(value) else f"{value:.1f}"
-        b.annotate(
-            text,
-            (xi, np.nan_to_num(value)),
-            textcoords="offset points",
-            xytext=(0, 3),
-            ha="center",
-            fontsize=8,
-        )
-    b.set_xticks(x, labels, fontsize=8)
-    b.set_ylabel("trajectory L1 [px]")
-    b.set_ylim(0, max(1.0, float(np.nanmax(traj, initial=0.0))) * 1.15)
     b.set_title("object trajectory error", fontsize=10)
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -261,7 +309,9 @@ def write_outputs(out: Path, results: dict[str, Any]) -> None:
 
 
 def load_results(folder: Path) -> dict[str, Any]:
-    path = Path(folder) / RESULTS_FILE
+    """A run's ``results.json``: ``folder`` is the run folder or the file itself (a kept copy
+    under another name, such as ``benchmarks/results/baselines/tora-sim.json``)."""
+    path = Path(folder) if Path(folder).is_file() else Path(folder) / RESULTS_FILE
     try:
         doc = json.loads(path.read_text())
     except (OSError, ValueError) as exc:
