@@ -35,8 +35,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 ORDER = ("full", "trajectory-3d", "trajectory-2d", "point", "first-frame")
 """The paper's ordering, strongest conditioning first (first-frame-depth sits outside it)."""
 
@@ -46,8 +44,9 @@ def run(argv: list[str]) -> None:
     subprocess.run([sys.executable, "-m", "d2a_bench", *argv], check=True)
 
 
-def _trained(pairs: list[str]) -> dict[str, Path]:
-    """``--trained VARIANT=CHECKPOINT`` (a path or a shipped generator's name) as variant -> path."""
+def _trained(pairs: list[str]) -> dict[str, tuple[str, Path]]:
+    """``--trained VARIANT=CHECKPOINT`` (a path or a shipped generator's name) as
+    variant -> (what was given, the file)."""
     from d2a_bench.generator.checkpoint import resolve_generator
 
     out = {}
@@ -55,7 +54,7 @@ def _trained(pairs: list[str]) -> dict[str, Path]:
         variant, sep, where = pair.partition("=")
         if not sep or not where:
             raise SystemExit(f"--trained {pair!r}: expected VARIANT=CHECKPOINT")
-        out[variant.strip()] = Path(resolve_generator(where.strip()))
+        out[variant.strip()] = (where.strip(), Path(resolve_generator(where.strip())))
     return out
 
 
@@ -86,51 +85,13 @@ def _training_cpu(checkpoint: Path) -> dict[str, float]:
     }
 
 
-def _verdict(better: bool, equal: bool) -> str:
-    return "tie" if equal else ("holds" if better else "does not hold")
-
-
-def paired_traj_difference(a: dict[str, Any], b: dict[str, Any]) -> tuple[float, float] | None:
-    """Mean per-seed difference of trajectory L1 (a - b) [px] and its 95 % half-width, same seeds only."""
-    tb = {c["seed"]: c.get("traj_l1_px") for c in b["cases"]}
-    diffs = [
-        c["traj_l1_px"] - tb[c["seed"]]
-        for c in a["cases"]
-        if c.get("traj_l1_px") is not None and tb.get(c["seed"]) is not None
-    ]
-    if len(diffs) < 2:
-        return None
-    d = np.asarray(diffs)
-    return float(d.mean()), float(1.96 * d.std(ddof=1) / np.sqrt(len(d)))
-
-
 def ordering_lines(results: dict[str, dict[str, Any]]) -> list[str]:
     """For each adjacent pair of ORDER present in ``results``: does the stronger one do at least as well?
+    (success with the paired sign test, trajectory error with the paired per-seed difference)"""
+    from d2a_bench.evaluation.paper_table import ordering_line
 
-    Success is compared with the Wilson intervals beside it; trajectory error with the paired
-    per-seed difference and its 95 % interval (the runs share their seeds).
-    """
     present = [v for v in ORDER if v in results]
-    lines = []
-    for strong, weak in itertools.pairwise(present):
-        a, b = results[strong], results[weak]
-        sa, sb = a["success_rate"], b["success_rate"]
-        (la, ha), (lb, hb) = a["success_ci95"], b["success_ci95"]
-        overlap = la <= hb and lb <= ha
-        line = (
-            f"{strong} >= {weak}: success {100 * sa:.1f} vs {100 * sb:.1f} % {_verdict(sa > sb, sa == sb)}"
-            f"{' (intervals overlap)' if overlap else ''}"
-        )
-        diff = paired_traj_difference(a, b)
-        if diff is not None:
-            mean, half = diff
-            within = " (within noise)" if abs(mean) <= half else ""
-            line += (
-                f"; trajectory L1 {a['traj_l1_px']:.2f} vs {b['traj_l1_px']:.2f} px "
-                f"{_verdict(mean < 0, mean == 0)}, paired difference {mean:+.2f} +- {half:.2f} px{within}"
-            )
-        lines.append(line)
-    return lines
+    return [ordering_line(s, results[s], w, results[w]) for s, w in itertools.pairwise(present)]
 
 
 def _train(args: argparse.Namespace, variant: str, ckpt: Path) -> None:
@@ -195,7 +156,7 @@ def main() -> None:
         if keep is not None and (keep / f"{variant}.json").is_file():
             print(f"{variant}: kept results in {keep}, skipped", flush=True)
             continue
-        ckpt = trained.get(variant, work / f"{variant}.pt")
+        ckpt = trained[variant][1] if variant in trained else work / f"{variant}.pt"
         start = time.monotonic()
         if variant not in trained:
             _train(args, variant, ckpt)
@@ -224,7 +185,7 @@ def main() -> None:
                 "train_args": args.train_args,
                 "val_policy_joint_mae_rad": _val_joint_mae(ckpt),
                 **_training_cpu(ckpt),
-                **({"trained": str(ckpt)} if variant in trained else {}),
+                **({"trained": trained[variant][0]} if variant in trained else {}),
             }
             (keep / f"{variant}.json").write_text(json.dumps(doc, indent=1))
 

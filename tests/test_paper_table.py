@@ -112,3 +112,18 @@ def test_a_dozen_runs_are_plotted_as_rows_with_labels_told_apart(tmp_path):
     few, many = (matplotlib.image.imread(tmp_path / f"{n}.png") for n in ("few", "many"))
     assert few.shape[1] > few.shape[0], "a few runs: columns side by side"
     assert many.shape[0] > few.shape[0] and many.shape[1] < 3.2 * 120 + 2.2 * 120 * len(runs)
+
+
+def test_an_ordering_is_judged_on_shared_seeds_and_chance_is_named():
+    from d2a_bench.evaluation.paper_table import ordering_line
+
+    strong, weak = run("ours", "a", list(range(8))), run("ours", "b", [0, 1])
+    for doc, px in ((strong, 2.0), (weak, 5.0)):
+        for i, case in enumerate(doc["cases"]):
+            case["traj_l1_px"] = px + 0.1 * i
+    line = ordering_line("full", strong, "point", weak)
+    assert line.startswith("full >= point: success 80.0 vs 20.0 % holds (paired 6 / 0, p = 0.031)")
+    assert "trajectory L1 3.50 vs 3.50 px holds, paired difference -3.00 +- 0.00 px" in line
+    near = ordering_line("point", weak, "first-frame", run("ours", "c", [0]))
+    assert "holds (paired 1 / 0, p = 1, not told from chance)" in near
+    assert "does not hold" in ordering_line("first-frame", weak, "full", strong)

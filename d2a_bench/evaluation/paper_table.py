@@ -223,6 +223,48 @@ def latex_table(rows: list[TableRow], caption: str = "") -> str:
     return "\n".join(lines) + "\n"
 
 
+def paired_traj_difference(a: dict[str, Any], b: dict[str, Any]) -> tuple[float, float] | None:
+    """Mean per-seed difference of trajectory L1 (a - b) [px] and its 95 % half-width, shared seeds only."""
+    import numpy as np
+
+    tb = {c["seed"]: c.get("traj_l1_px") for c in b["cases"]}
+    diffs = [
+        c["traj_l1_px"] - tb[c["seed"]]
+        for c in a["cases"]
+        if c.get("traj_l1_px") is not None and tb.get(c["seed"]) is not None
+    ]
+    if len(diffs) < 2:
+        return None
+    d = np.asarray(diffs)
+    return float(d.mean()), float(1.96 * d.std(ddof=1) / np.sqrt(len(d)))
+
+
+def _verdict(better: bool, equal: bool) -> str:
+    return "tie" if equal else ("holds" if better else "does not hold")
+
+
+def ordering_line(strong: str, a: dict[str, Any], weak: str, b: dict[str, Any]) -> str:
+    """Whether the run ``a`` (named ``strong``, the one a claim puts higher) does at least as well
+    as ``b`` (``weak``): success with the paired sign test on their shared seeds, and trajectory
+    error with the paired per-seed difference and its 95 % interval. Says what it measures; a
+    difference the test cannot tell from chance is called so."""
+    sa, sb = a["success_rate"], b["success_rate"]
+    line = f"{strong} >= {weak}: success {100 * sa:.1f} vs {100 * sb:.1f} % {_verdict(sa > sb, sa == sb)}"
+    test = paired(a, b)
+    if test is not None:
+        chance = "" if test["p_value"] < 0.05 else ", not told from chance"
+        line += f" (paired {test['only_a']} / {test['only_b']}, p = {test['p_value']:.2g}{chance})"
+    diff = paired_traj_difference(a, b)
+    if diff is not None:
+        mean, half = diff
+        within = " (within noise)" if abs(mean) <= half else ""
+        line += (
+            f"; trajectory L1 {a['traj_l1_px']:.2f} vs {b['traj_l1_px']:.2f} px "
+            f"{_verdict(mean < 0, mean == 0)}, paired difference {mean:+.2f} +- {half:.2f} px{within}"
+        )
+    return line
+
+
 def paper_tables(folders: list[Path], out: Path | None = None, reference: Path | None = None) -> str:
     """``report --table``: the runs as the paper's Table 1 in Markdown and LaTeX
     (this module's), written to ``out/table.md`` and ``out/table.tex`` when given.

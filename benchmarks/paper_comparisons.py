@@ -1,0 +1,154 @@
+"""The paper's comparisons as measured here (issue 29): Table 1's simulator rows under both
+protocols and Table 3, from the rows ``bench_ablation.py --keep`` wrote, with the paper's
+orderings checked claim by claim and a figure of success by row.
+
+Every row is a conditioning scheme on the same tiny U-Net, trained alike (the rows' cards
+say how); the ``-sim`` rows re-implement the seed baselines' conditioning, never the
+published models. The paper's own figures are printed beside ours for orientation only: they
+come from whole systems (other backbones, data and compute). Nothing here is tuned toward the
+orderings; a row not measured yet is named and left out.
+
+    python benchmarks/paper_comparisons.py [--results benchmarks/results/baselines] \\
+        [--out benchmarks/results/baselines/tables] [--figure docs/paper_comparisons.png]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+BASELINES = ("tora-sim", "draganything-sim", "motionctrl-sim", "levitor-sim")
+"""The seed baselines' conditioning, in the paper's Table 1 order."""
+
+TABLES: dict[str, tuple[str, tuple[str, ...]]] = {
+    "table1-paper-protocol": (
+        "Table 1 (simulator), the paper's protocol: the baselines' conditioning generates RGB only, "
+        "scored by the RGB judge; full generates RGB + depth, scored by the RGB-D judge",
+        (*BASELINES, "full"),
+    ),
+    "table1-equal-modality": (
+        "Table 1 (simulator), equal modality: the same conditioning with depth generated alongside, "
+        "every row scored by the RGB-D judge",
+        (*(f"{b}-rgbd" for b in BASELINES), "full"),
+    ),
+    "table3": (
+        "Table 3: the conditioning ablation (first frame RGB scored by the RGB judge, as in the paper; "
+        "the others generate depth and are scored by the RGB-D judge)",
+        ("first-frame", "first-frame-depth", "point", "trajectory-2d", "trajectory-3d", "full"),
+    ),
+}
+
+PAPER_SUCCESS = {
+    "full": 65.2,
+    "tora-sim": 36.8,
+    "draganything-sim": 31.2,
+    "motionctrl-sim": 29.6,
+    "levitor-sim": 0.0,
+    "first-frame": 15.4,
+    "first-frame-depth": 21.0,
+    "point": 35.6,
+    "trajectory-2d": 52.4,
+    "trajectory-3d": 61.8,
+}
+"""The paper's simulator success [%] (Table 1 for the baselines and Draw2Act, Table 3 for the ablation)."""
+
+PAPER_TRAJ = {
+    "full": 19.88,
+    "tora-sim": 35.44,
+    "draganything-sim": 30.27,
+    "motionctrl-sim": 29.83,
+    "levitor-sim": 33.52,
+}
+"""The paper's Table 1 object trajectory error (its own resolution, not comparable in pixels here)."""
+
+CLAIMS: tuple[tuple[str, str, str], ...] = (
+    *(("Table 1, paper's protocol", "full", b) for b in BASELINES),
+    *(("Table 1, equal modality", "full", f"{b}-rgbd") for b in BASELINES),
+    ("Table 3", "full", "trajectory-3d"),
+    ("Table 3", "trajectory-3d", "trajectory-2d"),
+    ("Table 3", "trajectory-2d", "point"),
+    ("Table 3", "point", "first-frame-depth"),
+    ("Table 3", "first-frame-depth", "first-frame"),
+)
+"""The paper's orderings, the row it puts higher first: Draw2Act above each baseline, and
+full >= 3-D >= 2-D >= point >= first frame RGB + depth >= first frame RGB."""
+
+
+def load_rows(results: Path) -> dict[str, dict[str, Any]]:
+    """Every kept row in ``results`` (``<variant>.json``), by variant."""
+    from d2a_bench.evaluation.report import load_results
+
+    return {p.stem: load_results(p) for p in sorted(results.glob("*.json")) if not p.stem.endswith(".log")}
+
+
+def paper_columns(names: tuple[str, ...], rows: dict[str, dict[str, Any]]) -> str:
+    """Success and trajectory error here against the paper's, row by row (orientation only)."""
+    lines = [
+        "| row | success here [%] | paper [%] | traj. L1 here [px, 128x128] | paper (its resolution) |",
+        "|---|---|---|---|---|",
+    ]
+    for name in names:
+        doc = rows.get(name)
+        here = "not measured yet" if doc is None else f"{100 * doc['success_rate']:.1f}"
+        traj = "" if doc is None else f"{doc['traj_l1_px']:.2f}"
+        paper_traj = PAPER_TRAJ.get(name.removesuffix("-rgbd"))
+        paper = PAPER_SUCCESS.get(name.removesuffix("-rgbd"))
+        lines.append(
+            f"| {name} | {here} | {'' if paper is None else paper} | {traj} | "
+            f"{'' if paper_traj is None else paper_traj} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    from d2a_bench.evaluation.paper_table import latex_table, markdown_table, ordering_line, table_rows
+    from d2a_bench.evaluation.report import plot
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--results", default="benchmarks/results/baselines", help="the kept rows")
+    parser.add_argument("--out", help="write <table>.md, <table>.tex and orderings.md here")
+    parser.add_argument("--figure", help="write the figure of success by row here (PNG)")
+    args = parser.parse_args()
+
+    rows = load_rows(Path(args.results))
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    for name, (caption, names) in TABLES.items():
+        present = [n for n in names if n in rows]
+        missing = [n for n in names if n not in rows]
+        print(f"## {caption}\n")
+        if "full" not in present or len(present) < 2:
+            print(f"not enough rows measured yet (missing: {', '.join(missing)})\n")
+            continue
+        runs = [rows[n] for n in present]
+        table = table_rows(runs, reference=present.index("full"))
+        markdown = markdown_table(table)
+        if missing:
+            markdown += f"\nNot measured yet: {', '.join(missing)}.\n"
+        markdown += "\n" + paper_columns(names, rows)
+        print(markdown)
+        if out is not None:
+            (out / f"{name}.md").write_text(f"# {caption}\n\n{markdown}")
+            (out / f"{name}.tex").write_text(latex_table(table, caption=f"d2a-bench, standard. {caption}."))
+
+    lines = ["## The paper's orderings, as measured\n"]
+    for table, strong, weak in CLAIMS:
+        if strong in rows and weak in rows:
+            lines.append(f"- {table}: {ordering_line(strong, rows[strong], weak, rows[weak])}")
+        else:
+            lines.append(f"- {table}: {strong} >= {weak}: not measured yet")
+    text = "\n".join(lines) + "\n"
+    print(text)
+    if out is not None:
+        (out / "orderings.md").write_text(text)
+    if args.figure:
+        order = [n for names in (t[1] for t in TABLES.values()) for n in names]
+        shown = list(dict.fromkeys(n for n in order if n in rows))
+        plot([rows[n] for n in shown], Path(args.figure))
+        print(f"wrote {args.figure} ({len(shown)} rows)")
+
+
+if __name__ == "__main__":
+    main()
