@@ -67,8 +67,12 @@ def _export_cases(args: argparse.Namespace) -> int:
 
 
 def _export_dataset(args: argparse.Namespace) -> int:
+    if args.format == "lerobot":
+        return _export_lerobot(args)
     from d2a_bench.dataset.minari_export import check_minari_dataset, export_minari
 
+    if not args.name:
+        raise InvalidArgumentError("--format minari needs --name (the Minari dataset id)")
     done = export_minari(
         Path(args.dir), args.name, Path(args.out) if args.out else None, overwrite=args.overwrite
     )
@@ -79,6 +83,35 @@ def _export_dataset(args: argparse.Namespace) -> int:
         + ("every episode's success reproduced" if not bad else f"{len(bad)} differ: {', '.join(bad)}")
     )
     return 0 if not bad else 1
+
+
+def _export_lerobot(args: argparse.Namespace) -> int:
+    from d2a_bench.dataset.lerobot_export import check_lerobot_export, export_lerobot
+
+    if not args.repo_id:
+        raise InvalidArgumentError("--format lerobot needs --repo-id (NAME or OWNER/NAME)")
+    done = export_lerobot(
+        Path(args.dir), args.repo_id, Path(args.out) if args.out else None, overwrite=args.overwrite
+    )
+    print(
+        f"{done.repo_id}: {done.episodes} episodes, {done.frames} frames in {done.path} "
+        f"({done.size_bytes / 1e6:.1f} MB, {done.seconds / done.episodes:.2f} s an episode); RGB is the "
+        f"dataset's own H.264 stream (against the rendered frames: PSNR {done.rgb_codec_psnr_db:.1f} dB, "
+        f"largest error {done.rgb_codec_max_abs}/255)"
+    )
+    check = check_lerobot_export(done.path, Path(args.dir))
+    print(
+        f"read back against {args.dir}: state and action differ on {check.state_action_mismatches} "
+        f"of {check.frames} frames, depth on {check.depth_mismatched_pixels} pixels, RGB by at most "
+        f"{check.rgb_max_abs_vs_dataset}/255; replayed from the exported actions: "
+        + (
+            "every episode's success reproduced"
+            if not check.replay_mismatches
+            else f"{len(check.replay_mismatches)} differ: {', '.join(check.replay_mismatches)}"
+        )
+    )
+    print(f"load it with LeRobot: LeRobotDataset({done.repo_id!r}, root={str(done.path)!r})")
+    return 0 if check.ok else 1
 
 
 def _train_policy(args: argparse.Namespace) -> int:
@@ -406,14 +439,21 @@ def _parser_export_cases(sub: Subcommands) -> None:
 
 def _parser_export_dataset(sub: Subcommands) -> None:
     """Adds ``d2a-bench export-dataset`` and its arguments."""
-    p = sub.add_parser("export-dataset", help="write a dataset in another format (Minari)")
+    p = sub.add_parser("export-dataset", help="write a dataset in another format (Minari, LeRobot)")
     p.add_argument("dir", help="a dataset of d2a-bench generate")
-    p.add_argument("--format", choices=("minari",), required=True)
-    p.add_argument("--name", required=True, help="the Minari dataset id, e.g. d2a/pickplace/expert-v0")
+    p.add_argument("--format", choices=("minari", "lerobot"), required=True)
+    p.add_argument("--name", help="with minari: the Minari dataset id, e.g. d2a/pickplace/expert-v0")
     p.add_argument(
-        "--out", help="Minari's datasets folder (default $MINARI_DATASETS_PATH or ~/.minari/datasets)"
+        "--repo-id",
+        help="with lerobot: the LeRobot dataset's repo id, e.g. d2a/pickplace (NAME or OWNER/NAME)",
     )
-    p.add_argument("--overwrite", action="store_true", help="replace a Minari dataset of that name")
+    p.add_argument(
+        "--out",
+        help="minari: Minari's datasets folder (default $MINARI_DATASETS_PATH or ~/.minari/datasets); "
+        "lerobot: the folder the dataset goes under as OUT/REPO_ID (default $HF_LEROBOT_HOME or "
+        "~/.cache/huggingface/lerobot, where LeRobotDataset(REPO_ID) looks)",
+    )
+    p.add_argument("--overwrite", action="store_true", help="replace an exported dataset of that name")
     p.set_defaults(run=_export_dataset)
 
 
