@@ -2,8 +2,10 @@
 depth keep, whether every replay reproduces, and (given a Python with LeRobot) what LeRobot's
 own ``LeRobotDataset`` loads.
 
-    python benchmarks/bench_lerobot_export.py --data data/val --out runs/lerobot \\
+    python benchmarks/bench_lerobot_export.py --out runs/lerobot [--data DIR | --episodes 100] \\
         [--minari] [--lerobot-python SIDE/bin/python]
+
+Without ``--data`` it first generates ``--episodes`` episodes (seeds 0..) under ``--out``.
 
 Prints a Markdown table. ``--lerobot-python`` runs ``benchmarks/lerobot_side_check.py`` in that
 interpreter (LeRobot pins an older torch, so it lives in its own environment) on the same export
@@ -45,7 +47,8 @@ def write_expected(data: Path, path: Path) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--data", required=True, help="a dataset of d2a-bench generate")
+    parser.add_argument("--data", help="a dataset of d2a-bench generate (default: generate one)")
+    parser.add_argument("--episodes", type=int, default=100, help="episodes to generate without --data")
     parser.add_argument("--out", required=True, help="the exports go here")
     parser.add_argument("--repo-id", default="d2a/pickplace-bench")
     parser.add_argument("--minari", action="store_true", help="also export to Minari and compare")
@@ -57,7 +60,24 @@ def main() -> None:
     from d2a_bench.dataset.lerobot_export import check_lerobot_export, export_lerobot
     from d2a_bench.dataset.reader import episode_folders
 
-    data, out = Path(args.data), Path(args.out)
+    out = Path(args.out)
+    data = Path(args.data) if args.data else out / "dataset"
+    if not args.data and not (data / "dataset.json").is_file():
+        from d2a_bench.cli import main as cli
+
+        cli(
+            [
+                "generate",
+                "--episodes",
+                str(args.episodes),
+                "--seed",
+                "0",
+                "--out",
+                str(data),
+                "--workers",
+                "2",
+            ]
+        )
     folders = episode_folders(data)
     ours = sum(folder_bytes(f) for f in folders)
     done = export_lerobot(data, args.repo_id, out, overwrite=True)

@@ -154,8 +154,9 @@ def feature_stats(values: NDArray[Any], visual: bool = False, scale: float = 1.0
         "max": flat.max(axis=0),
         "mean": flat.mean(axis=0),
         "std": flat.std(axis=0),
-        **{f"q{round(q * 100):02d}": np.quantile(flat, q, axis=0) for q in QUANTILES},
     }
+    for q, value in zip(QUANTILES, np.quantile(flat, QUANTILES, axis=0), strict=True):  # one sort
+        stats[f"q{round(q * 100):02d}"] = value
     shape = (-1, 1, 1) if visual else x.shape[1:] or (1,)
     out = {k: (v / scale).reshape(shape) for k, v in stats.items()}
     out["count"] = np.array([n])
@@ -584,39 +585,102 @@ class LeRobotCheck:
         )
 
 
-def read_lerobot_episode(path: Path, index: int) -> dict[str, Any]:
-    """One episode of an export read back with pyarrow and PyAV (not LeRobot): its data rows
-    as arrays, its depth decoded from the PNGs and its RGB frames decoded from its video span."""
-    _pyarrow()
-    import av
-    import pyarrow.parquet as pq
-    from PIL import Image
+class ExportReader:
+    """Reads an export back with pyarrow and PyAV (not LeRobot), an episode at a time.
 
-    info = json.loads((path / "meta/info.json").read_text())
-    episodes = pq.read_table(path / "meta/episodes").to_pylist()
-    ep = next(e for e in episodes if e["episode_index"] == index)
-    data = pq.read_table(
-        path / info["data_path"].format(chunk_index=ep["data/chunk_index"], file_index=ep["data/file_index"]),
-        filters=[("episode_index", "=", index)],
-    ).to_pydict()
-    out: dict[str, Any] = {k: np.asarray(v) for k, v in data.items() if k != DEPTH_KEY}
-    out[DEPTH_KEY] = np.stack([np.asarray(Image.open(io.BytesIO(d["bytes"]))) for d in data[DEPTH_KEY]])
-    video = path / info["video_path"].format(
-        video_key=RGB_KEY,
-        chunk_index=ep[f"videos/{RGB_KEY}/chunk_index"],
-        file_index=ep[f"videos/{RGB_KEY}/file_index"],
-    )
-    start, stop = ep[f"videos/{RGB_KEY}/from_timestamp"], ep[f"videos/{RGB_KEY}/to_timestamp"]
-    half_frame = 0.5 / info["fps"]
-    with av.open(str(video)) as container:
-        frames = [
-            f.to_ndarray(format="rgb24")
-            for f in container.decode(video=0)
-            if f.time is not None and start - half_frame <= f.time < stop - half_frame
-        ]
-    out[RGB_KEY] = np.stack(frames)
-    out["meta"] = ep
-    return out
+    It keeps the data file and the video decoder it last used, so reading the episodes in
+    order reads every file once and decodes every video once."""
+
+    def __init__(self, path: Path) -> None:
+        _pyarrow()
+        import pyarrow.parquet as pq
+
+        self.path = Path(path)
+        self.info = json.loads((self.path / "meta/info.json").read_text())
+        self.episodes = {
+            e["episode_index"]: e for e in pq.read_table(self.path / "meta/episodes").to_pylist()
+        }
+        self._table: tuple[Path, dict[str, Any], NDArray[np.int64]] | None = None
+        self._video: dict[str, Any] | None = None
+
+    def _rows(self, ep: dict[str, Any]) -> dict[str, Any]:
+        import pyarrow.parquet as pq
+
+        path = self.path / self.info["data_path"].format(
+            chunk_index=ep["data/chunk_index"], file_index=ep["data/file_index"]
+        )
+        if self._table is None or self._table[0] != path:
+            data = pq.read_table(path).to_pydict()
+            self._table = (path, data, np.asarray(data["episode_index"]))
+        _, data, episode_of = self._table
+        rows = np.flatnonzero(episode_of == ep["episode_index"])
+        return {k: [v[i] for i in rows] for k, v in data.items()}
+
+    def _frames(self, path: Path, start: float, stop: float) -> NDArray[np.uint8]:
+        """The frames of ``path`` shown from ``start`` to ``stop`` [s]: decoding on from where the
+        last call stopped, or from a seek when asked for an earlier span or another file."""
+        import av
+
+        half = 0.5 / self.info["fps"]
+        v = self._video
+        if v is None or v["path"] != path or v["time"] > start + half:
+            if v is not None:
+                v["container"].close()
+            container = av.open(str(path))
+            stream = container.streams.video[0]
+            assert stream.time_base is not None
+            container.seek(int(start / stream.time_base), stream=stream, backward=True)
+            v = self._video = {"path": path, "container": container, "frames": container.decode(stream)}
+            v["time"], v["pending"] = 0.0, None
+        frames = []
+        while True:
+            frame = v["pending"] or next(v["frames"], None)
+            v["pending"] = None
+            if frame is None:
+                break
+            t = float(frame.time)
+            v["time"] = t
+            if t < start - half:
+                continue
+            if t >= stop - half:
+                v["pending"] = frame
+                break
+            frames.append(frame.to_ndarray(format="rgb24"))
+        return np.stack(frames)
+
+    def episode(self, index: int) -> dict[str, Any]:
+        """Episode ``index``'s frames as arrays (depth decoded from its PNGs, RGB from its video
+        span) and, under ``meta``, its row of ``meta/episodes``."""
+        from PIL import Image
+
+        ep = self.episodes[index]
+        data = self._rows(ep)
+        out: dict[str, Any] = {k: np.asarray(v) for k, v in data.items() if k != DEPTH_KEY}
+        out[DEPTH_KEY] = np.stack([np.asarray(Image.open(io.BytesIO(d["bytes"]))) for d in data[DEPTH_KEY]])
+        video = self.path / self.info["video_path"].format(
+            video_key=RGB_KEY,
+            chunk_index=ep[f"videos/{RGB_KEY}/chunk_index"],
+            file_index=ep[f"videos/{RGB_KEY}/file_index"],
+        )
+        out[RGB_KEY] = self._frames(
+            video, ep[f"videos/{RGB_KEY}/from_timestamp"], ep[f"videos/{RGB_KEY}/to_timestamp"]
+        )
+        out["meta"] = ep
+        return out
+
+    def close(self) -> None:
+        if self._video is not None:
+            self._video["container"].close()
+            self._video = None
+
+
+def read_lerobot_episode(path: Path, index: int) -> dict[str, Any]:
+    """One episode of an export read back (:class:`ExportReader`)."""
+    reader = ExportReader(path)
+    try:
+        return reader.episode(index)
+    finally:
+        reader.close()
 
 
 def check_lerobot_export(path: Path, root: Path, progress: bool = True) -> LeRobotCheck:
@@ -627,13 +691,14 @@ def check_lerobot_export(path: Path, root: Path, progress: bool = True) -> LeRob
     import d2a_bench  # noqa: F401  (registers the env ids)
 
     folders = {f.name: f for f in episode_folders(Path(root))}
-    info = json.loads((Path(path) / "meta/info.json").read_text())
+    reader = ExportReader(Path(path))
+    info = reader.info
     env = gymnasium.make(info["d2a_bench"]["env_id"])
     state_bad = depth_bad = rgb_worst = frames = 0
     replay_bad: list[str] = []
     try:
         for index in tqdm(range(info["total_episodes"]), desc="check", disable=not progress, unit="ep"):
-            got = read_lerobot_episode(Path(path), index)
+            got = reader.episode(index)
             folder = folders[got["meta"]["d2a/source_episode"]]
             ep = read_episode(folder)
             n = ep.rgb.shape[0]
@@ -652,4 +717,5 @@ def check_lerobot_export(path: Path, root: Path, progress: bool = True) -> LeRob
                 replay_bad.append(f"episode {index} ({folder.name}, seed {ep.seed})")
     finally:
         env.close()
+        reader.close()
     return LeRobotCheck(info["total_episodes"], frames, state_bad, depth_bad, rgb_worst, replay_bad)
