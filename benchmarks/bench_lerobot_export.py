@@ -30,15 +30,16 @@ def folder_bytes(path: Path) -> int:
 def write_expected(data: Path, path: Path) -> None:
     """Every frame of ``data``'s successful episodes in export order, from d2a-bench's own reader
     (what the side check compares LeRobot's loader with)."""
-    from d2a_bench.dataset.lerobot_export import _depth_mm
+    from d2a_bench.dataset.lerobot_export import _depth_mm, state_and_action
     from d2a_bench.dataset.reader import episode_folders, read_episode
 
     parts: dict[str, list[np.ndarray]] = {k: [] for k in ("state", "action", "rgb", "depth_mm", "tasks")}
     for folder in episode_folders(data):
         ep = read_episode(folder)
         n = ep.rgb.shape[0]
-        parts["state"].append(np.concatenate([ep.joints, ep.gripper_opening_m[:, None]], axis=1))
-        parts["action"].append(np.concatenate([ep.actions, ep.actions[-1:]], axis=0))
+        state, action = state_and_action(ep)
+        parts["state"].append(state)
+        parts["action"].append(action)
         parts["rgb"].append(ep.rgb)
         parts["depth_mm"].append(_depth_mm(folder))
         parts["tasks"].append(np.array([ep.prompt] * n))

@@ -45,7 +45,7 @@ import io
 import json
 import shutil
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -54,6 +54,7 @@ from numpy.typing import NDArray
 from tqdm import tqdm
 
 from d2a_bench.dataset.reader import episode_folders, read_episode, read_manifest
+from d2a_bench.episode import Episode
 from d2a_bench.errors import DatasetError, InvalidArgumentError, MissingExtraError
 
 CODEBASE_VERSION = "v3.0"
@@ -253,7 +254,13 @@ class LeRobotExport:
     rgb_codec_psnr_db: float
     """PSNR of the exported RGB against the frames the replay rendered (the dataset's codec error)."""
     rgb_codec_max_abs: int
-    replay_mismatches: list[str] = field(default_factory=list)
+
+
+def state_and_action(ep: Episode) -> tuple[NDArray[np.float64], NDArray[np.float32]]:
+    """Every frame's ``observation.state`` (7 joints, finger opening) and ``action`` (the last
+    frame repeats the last of the N-1 recorded actions)."""
+    state = np.concatenate([ep.joints, ep.gripper_opening_m[:, None]], axis=1)
+    return state, np.concatenate([ep.actions, ep.actions[-1:]], axis=0).astype(np.float32)
 
 
 def _png16(frame: NDArray[np.uint16]) -> bytes:
@@ -331,7 +338,6 @@ def export_lerobot(
     video_file = (0, 0)
     frame_total = 0
     sq_err, n_px, max_abs = 0.0, 0, 0
-    mismatches: list[str] = []
     fps_int = 0
     feats: dict[str, dict[str, Any]] = {}
 
@@ -356,7 +362,6 @@ def export_lerobot(
                 feats = features(ep.rgb.shape[1], ep.rgb.shape[2], fps_int)
             success, rendered = _replay(env, ep.seed, ep.actions)
             if bool(success[-1]) != ep.success:
-                mismatches.append(f"{folder.name} (seed {ep.seed})")
                 raise DatasetError(
                     f"{folder}: replaying its actions gives success={bool(success[-1])}, the dataset "
                     f"says {ep.success}: this simulator does not reproduce the dataset (MuJoCo version?)"
@@ -366,8 +371,7 @@ def export_lerobot(
             n_px += err.size
             max_abs = max(max_abs, int(np.abs(err).max()))
             task = tasks.setdefault(ep.prompt, len(tasks))
-            state = np.concatenate([ep.joints, ep.gripper_opening_m[:, None]], axis=1)
-            action = np.concatenate([ep.actions, ep.actions[-1:]], axis=0).astype(np.float32)
+            state, action = state_and_action(ep)
             columns = {
                 "observation.state": state,
                 "action": action,
@@ -415,14 +419,13 @@ def export_lerobot(
                         dest / _file_path(f"videos/{RGB_KEY}", video_file, "mp4"), first.streams.video[0]
                     )
             from_ts, to_ts = video.append(folder / "rgb.mp4", n, ep.fps)
-            row_file = data_file
             episode_rows.append(
                 {
                     "episode_index": index,
                     "tasks": [ep.prompt],
                     "length": n,
-                    "data/chunk_index": row_file[0],
-                    "data/file_index": row_file[1],
+                    "data/chunk_index": data_file[0],
+                    "data/file_index": data_file[1],
                     "dataset_from_index": frame_total,
                     "dataset_to_index": frame_total + n,
                     f"videos/{RGB_KEY}/chunk_index": video_file[0],
@@ -703,8 +706,7 @@ def check_lerobot_export(path: Path, root: Path, progress: bool = True) -> LeRob
             ep = read_episode(folder)
             n = ep.rgb.shape[0]
             frames += n
-            state = np.concatenate([ep.joints, ep.gripper_opening_m[:, None]], axis=1)
-            action = np.concatenate([ep.actions, ep.actions[-1:]], axis=0)
+            state, action = state_and_action(ep)
             same = (got["observation.state"] == state).all(axis=1) & (got["action"] == action).all(axis=1)
             state_bad += int(n - same.sum()) + abs(len(got["action"]) - n)
             depth_bad += int((got[DEPTH_KEY] != _depth_mm(folder)).sum())
