@@ -9,12 +9,19 @@ come from whole systems (other backbones, data and compute). Nothing here is tun
 orderings; a row not measured yet is named and left out.
 
     python benchmarks/paper_comparisons.py [--results benchmarks/results/baselines] \\
-        [--out benchmarks/results/baselines/tables] [--figure docs/paper_comparisons.png]
+        [--out benchmarks/results/baselines/tables] [--figure docs/paper_comparisons.png] \\
+        [--curves docs/paper_comparisons_curves.png]
+
+``--curves`` draws every row's learning curve (validation success and trajectory error on the
+24 held-out cases, every 1000 steps) from its committed ``<variant>.log.json``, and ``full``'s
+from the shipped checkpoint, so that whether a row had converged at the shared budget can be
+judged.
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -101,6 +108,48 @@ def paper_columns(names: tuple[str, ...], rows: dict[str, dict[str, Any]]) -> st
     return "\n".join(lines) + "\n"
 
 
+def validation_curves(results: Path, names: list[str]) -> dict[str, list[dict[str, Any]]]:
+    """Each row's validation entries (those with ``val_success``), in step order: from
+    ``<name>.log.json`` in ``results``, and ``full``'s from the shipped checkpoint's log."""
+    import json
+
+    curves = {}
+    for name in names:
+        path = results / f"{name}.log.json"
+        if path.is_file():
+            log = json.loads(path.read_text())
+        elif name == "full":
+            from d2a_bench.generator.checkpoint import read_checkpoint, resolve_generator
+
+            log = read_checkpoint(resolve_generator("full"))["state"]["log"]
+        else:
+            continue
+        curves[name] = sorted((e for e in log if "val_success" in e), key=lambda e: e["step"])
+    return curves
+
+
+def plot_curves(curves: dict[str, list[dict[str, Any]]], out: Path) -> None:
+    """Validation success (left) and trajectory error (right) against the denoiser's step."""
+    sys.path.insert(0, str(Path(__file__).parent))
+    from curve_figure import finish, two_panels
+
+    fig, ax_s, ax_t = two_panels()
+    fig.set_size_inches(12, 4.6)
+    for i, (name, entries) in enumerate(curves.items()):
+        steps = [e["step"] for e in entries]
+        style = {"marker": "o", "markersize": 3, "label": name, "color": f"C{i % 10}"}
+        style["linestyle"] = "-" if name == "full" or i < 10 else "--"
+        ax_s.plot(steps, [100 * e["val_success"] for e in entries], **style)
+        ax_t.plot(steps, [e["val_traj_l1_px"] for e in entries], **style)
+    ax_s.set(xlabel="denoiser step", ylabel="validation replays succeeding [%] (24 cases)", ylim=(0, 102))
+    ax_t.set(xlabel="denoiser step", ylabel="validation trajectory L1 [px]", yscale="log")
+    from matplotlib.ticker import FormatStrFormatter
+
+    for axis in (ax_t.yaxis.set_major_formatter, ax_t.yaxis.set_minor_formatter):
+        axis(FormatStrFormatter("%g"))
+    finish(fig, (ax_s, ax_t), out)
+
+
 def main() -> None:
     from d2a_bench.evaluation.paper_table import latex_table, markdown_table, ordering_line, table_rows
     from d2a_bench.evaluation.report import plot
@@ -109,6 +158,7 @@ def main() -> None:
     parser.add_argument("--results", default="benchmarks/results/baselines", help="the kept rows")
     parser.add_argument("--out", help="write <table>.md, <table>.tex and orderings.md here")
     parser.add_argument("--figure", help="write the figure of success by row here (PNG)")
+    parser.add_argument("--curves", help="write the rows' learning curves here (PNG)")
     args = parser.parse_args()
 
     rows = load_rows(Path(args.results))
@@ -148,6 +198,9 @@ def main() -> None:
         shown = list(dict.fromkeys(n for n in order if n in rows))
         plot([rows[n] for n in shown], Path(args.figure))
         print(f"wrote {args.figure} ({len(shown)} rows)")
+    if args.curves:
+        order = list(dict.fromkeys(n for names in (t[1] for t in TABLES.values()) for n in names))
+        plot_curves(validation_curves(Path(args.results), order), Path(args.curves))
 
 
 if __name__ == "__main__":
