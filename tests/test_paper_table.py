@@ -40,6 +40,8 @@ def run(
         "subject_consistency_dinov2": None,
         "flicker": 0.98,
         "traj_l1_px": 3.5,
+        "tracker_found": 0.9,
+        "replay_traj_l1_px": 2.25,
         "depth_ssim": 0.93 if depth else None,
         "depth_psnr_db": 26.0 if depth else None,
         "failure_reasons": {"dropped": 10 - len(wins)} if len(wins) < 10 else {},
@@ -74,7 +76,8 @@ def test_rows_are_paired_with_the_first_ours_run_and_twins_are_told_apart():
     assert "| n/a | n/a | 20.0" in text, "the RGB-only row has no depth figures"
     tex = latex_table(rows, caption="Table 1")
     assert r"Tora (re-implementation) 100\% \& co\_" in tex and r"80.0 (49.0--94.3) & dropped 2 & 7000" in tex
-    assert r"\begin{tabular}{lcccccccccc}" in tex, "a column letter for every heading"
+    assert "| 3.50 | 0.90 | 2.25 | 0.930 |" in text and "Tracked: the fraction of frames" in text
+    assert r"\begin{tabular}{lcccccccccccc}" in tex, "a column letter for every heading"
     assert tex.count(r"\\") >= 4 and r"$p$ = 0.031" in tex and tex.startswith(r"\begin{table*}")
 
 
@@ -124,6 +127,9 @@ def test_an_ordering_is_judged_on_shared_seeds_and_chance_is_named():
     line = ordering_line("full", strong, "point", weak)
     assert line.startswith("full >= point: success 80.0 vs 20.0 % holds (paired 6 / 0, p = 0.031)")
     assert "trajectory L1 3.50 vs 3.50 px holds, paired difference -3.00 +- 0.00 px" in line
+    assert line.endswith(
+        "(object tracked in 0.90 vs 0.90 of the frames; the replayed object's path 2.25 vs 2.25 px)"
+    )
     near = ordering_line("point", weak, "first-frame", run("ours", "c", [0]))
     assert "holds (paired 1 / 0, p = 1, not told from chance)" in near
     assert "does not hold" in ordering_line("first-frame", weak, "full", strong)

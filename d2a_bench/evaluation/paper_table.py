@@ -7,8 +7,12 @@ VBench's motion smoothness is computed with linear interpolation in place of AMT
 (CLIP) and subject (DINOv2) consistency appear only where local weights were configured
 (a column no row has is left out and named below the table; a row without it reads ``n/a``;
 never estimated); temporal flickering; the object's trajectory error in
-pixels on 128x128 frames (the paper's is on its own resolution); replay success. Depth
-SSIM and PSNR follow for the rows that generate depth; after success, each row's failure
+pixels on 128x128 frames (the paper's is on its own resolution); replay success. Two
+columns of d2a-bench's own follow the trajectory error, because it is measured on the generated
+video by a tracker and says nothing where the tracker loses the object: the fraction of frames
+it found the object in (the error averages over those) and the trajectory error of the real
+object when the judge's joints are replayed. Depth SSIM and PSNR follow for the rows that
+generate depth; after success, each row's failure
 reasons and, for runs that carry a training record (``benchmarks/bench_ablation.py --keep``
 writes one as ``ablation``), the denoiser's steps and the training's CPU minutes.
 """
@@ -30,6 +34,11 @@ COLUMNS: tuple[tuple[str, str, str, str], ...] = (
     ("flicker", "Temp. flicker ↑", r"Tem.Fli.$\uparrow$", ".4f"),
     ("traj_l1_px", "Object traj. L1 [px] ↓", r"Obj.\ Traj.\ L1 [px]$\downarrow$", ".2f"),
 )
+TRAJECTORY_COLUMNS: tuple[tuple[str, str, str, str], ...] = (
+    ("tracker_found", "Tracked ↑", r"Tracked$\uparrow$", ".2f"),
+    ("replay_traj_l1_px", "Replay traj. L1 [px] ↓", r"Replay Traj.\ L1 [px]$\downarrow$", ".2f"),
+)
+"""Not the paper's: where the tracker found the object, and the replayed object's path error."""
 DEPTH_COLUMNS: tuple[tuple[str, str, str, str], ...] = (
     ("depth_ssim", "Depth SSIM ↑", r"Depth SSIM$\uparrow$", ".3f"),
     ("depth_psnr_db", "Depth PSNR [dB] ↑", r"Depth PSNR$\uparrow$", ".1f"),
@@ -73,7 +82,7 @@ def table_rows(runs: list[dict[str, Any]], reference: int | None = None) -> list
         rows.append(
             TableRow(
                 label=labels[i],
-                values={key: r.get(key) for key, *_ in COLUMNS + DEPTH_COLUMNS},
+                values={key: r.get(key) for key, *_ in COLUMNS + TRAJECTORY_COLUMNS + DEPTH_COLUMNS},
                 successes=round(r["success_rate"] * r["n_cases"]),
                 cases=r["n_cases"],
                 ci95=(low, high),
@@ -90,7 +99,8 @@ def table_rows(runs: list[dict[str, Any]], reference: int | None = None) -> list
 
 def _columns(rows: list[TableRow]) -> tuple[tuple[str, str, str, str], ...]:
     """The columns some row has a value in (consistency needs local weights; depth, a depth video)."""
-    return tuple(c for c in COLUMNS + DEPTH_COLUMNS if any(r.values[c[0]] is not None for r in rows))
+    every = COLUMNS + TRAJECTORY_COLUMNS + DEPTH_COLUMNS
+    return tuple(c for c in every if any(r.values[c[0]] is not None for r in rows))
 
 
 def _left_out(rows: list[TableRow]) -> str:
@@ -145,6 +155,17 @@ def _training_cells(row: TableRow) -> list[str]:
     return [str(t.get("steps", "n/a")), f"{cpu:.1f}"]
 
 
+_TRACKING_NOTE = (
+    " Tracked: the fraction of frames in which the tracker found the object in the generated video "
+    "(the object trajectory error averages over those); replay traj. L1: the real object's path when "
+    "the judge's joints are replayed, against the requested one [px]."
+)
+
+
+def _tracking(rows: list[TableRow]) -> str:
+    return _TRACKING_NOTE if any(c in _columns(rows) for c in TRAJECTORY_COLUMNS) else ""
+
+
 _TRAINING_NOTE = (
     " Steps: the denoiser's; CPU-min: process CPU minutes of the denoiser's training plus the shared "
     "autoencoder stage's, on the machine that trained the row (the records name it)."
@@ -172,6 +193,7 @@ def markdown_table(rows: list[TableRow]) -> str:
         "",
         f"Reference: {_reference(rows).label}. Paired on shared seeds: the seeds only the reference "
         "succeeds on / only the row succeeds on, and the exact two-sided sign test's p."
+        + _tracking(rows)
         + (_TRAINING_NOTE if training else "")
         + _left_out(rows),
     ]
@@ -212,7 +234,7 @@ def latex_table(rows: list[TableRow], caption: str = "") -> str:
     note = (
         f"Success with its 95\\,\\% Wilson interval; paired against {ref} on shared seeds: "
         "seeds only the reference / only the row succeeds on, exact sign test."
-        + latex_escape((_TRAINING_NOTE if training else "") + _left_out(rows))
+        + latex_escape(_tracking(rows) + (_TRAINING_NOTE if training else "") + _left_out(rows))
     )
     lines += [
         r"\bottomrule",
@@ -246,8 +268,9 @@ def _verdict(better: bool, equal: bool) -> str:
 def ordering_line(strong: str, a: dict[str, Any], weak: str, b: dict[str, Any]) -> str:
     """Whether the run ``a`` (named ``strong``, the one a claim puts higher) does at least as well
     as ``b`` (``weak``): success with the paired sign test on their shared seeds, and trajectory
-    error with the paired per-seed difference and its 95 % interval. Says what it measures; a
-    difference the test cannot tell from chance is called so."""
+    error with the paired per-seed difference and its 95 % interval, then (where both runs have
+    them) the tracked fraction and the replayed object's path error beside it. Says what it
+    measures; a difference the test cannot tell from chance is called so."""
     sa, sb = a["success_rate"], b["success_rate"]
     line = f"{strong} >= {weak}: success {100 * sa:.1f} vs {100 * sb:.1f} % {_verdict(sa > sb, sa == sb)}"
     test = paired(a, b)
@@ -261,6 +284,13 @@ def ordering_line(strong: str, a: dict[str, Any], weak: str, b: dict[str, Any]) 
         line += (
             f"; trajectory L1 {a['traj_l1_px']:.2f} vs {b['traj_l1_px']:.2f} px "
             f"{_verdict(mean < 0, mean == 0)}, paired difference {mean:+.2f} +- {half:.2f} px{within}"
+        )
+    if all(r.get(k) is not None for r in (a, b) for k in ("tracker_found", "replay_traj_l1_px")):
+        # Not the paper's claim, the context it needs: the video's error says nothing where the
+        # tracker lost the object, the replayed object's says where the judged plan took it.
+        line += (
+            f" (object tracked in {a['tracker_found']:.2f} vs {b['tracker_found']:.2f} of the frames; "
+            f"the replayed object's path {a['replay_traj_l1_px']:.2f} vs {b['replay_traj_l1_px']:.2f} px)"
         )
     return line
 
