@@ -82,6 +82,10 @@ CLAIMS: tuple[tuple[str, str, str], ...] = (
 full >= 3-D >= 2-D >= point >= first frame RGB + depth >= first frame RGB."""
 
 
+ROW_ORDER = tuple(dict.fromkeys(n for _, names in TABLES.values() for n in names))
+"""Every row once, in table order (the figures' order)."""
+
+
 def load_rows(results: Path) -> dict[str, dict[str, Any]]:
     """Every kept row in ``results`` (``<variant>.json``), by variant."""
     from d2a_bench.evaluation.report import load_results
@@ -108,7 +112,7 @@ def paper_columns(names: tuple[str, ...], rows: dict[str, dict[str, Any]]) -> st
     return "\n".join(lines) + "\n"
 
 
-def validation_curves(results: Path, names: list[str]) -> dict[str, list[dict[str, Any]]]:
+def validation_curves(results: Path, names: tuple[str, ...]) -> dict[str, list[dict[str, Any]]]:
     """Each row's validation entries (those with ``val_success``), in step order: from
     ``<name>.log.json`` in ``results``, and ``full``'s from the shipped checkpoint's log."""
     import json
@@ -130,6 +134,8 @@ def validation_curves(results: Path, names: list[str]) -> dict[str, list[dict[st
 
 def plot_curves(curves: dict[str, list[dict[str, Any]]], out: Path) -> None:
     """Validation success (left) and trajectory error (right) against the denoiser's step."""
+    from matplotlib.ticker import FormatStrFormatter
+
     sys.path.insert(0, str(Path(__file__).parent))
     from curve_figure import finish, two_panels
 
@@ -137,14 +143,13 @@ def plot_curves(curves: dict[str, list[dict[str, Any]]], out: Path) -> None:
     fig.set_size_inches(12, 4.6)
     for i, (name, entries) in enumerate(curves.items()):
         steps = [e["step"] for e in entries]
+        # Ten colours, then the same ten dashed.
         style = {"marker": "o", "markersize": 3, "label": name, "color": f"C{i % 10}"}
-        style["linestyle"] = "-" if name == "full" or i < 10 else "--"
+        style["linestyle"] = "-" if i < 10 else "--"
         ax_s.plot(steps, [100 * e["val_success"] for e in entries], **style)
         ax_t.plot(steps, [e["val_traj_l1_px"] for e in entries], **style)
     ax_s.set(xlabel="denoiser step", ylabel="validation replays succeeding [%] (24 cases)", ylim=(0, 102))
     ax_t.set(xlabel="denoiser step", ylabel="validation trajectory L1 [px]", yscale="log")
-    from matplotlib.ticker import FormatStrFormatter
-
     for axis in (ax_t.yaxis.set_major_formatter, ax_t.yaxis.set_minor_formatter):
         axis(FormatStrFormatter("%g"))
     finish(fig, (ax_s, ax_t), out)
@@ -194,13 +199,11 @@ def main() -> None:
     if out is not None:
         (out / "orderings.md").write_text(text)
     if args.figure:
-        order = [n for names in (t[1] for t in TABLES.values()) for n in names]
-        shown = list(dict.fromkeys(n for n in order if n in rows))
+        shown = [n for n in ROW_ORDER if n in rows]
         plot([rows[n] for n in shown], Path(args.figure))
         print(f"wrote {args.figure} ({len(shown)} rows)")
     if args.curves:
-        order = list(dict.fromkeys(n for names in (t[1] for t in TABLES.values()) for n in names))
-        plot_curves(validation_curves(Path(args.results), order), Path(args.curves))
+        plot_curves(validation_curves(Path(args.results), ROW_ORDER), Path(args.curves))
 
 
 if __name__ == "__main__":

@@ -43,6 +43,8 @@ DEPTH_COLUMNS: tuple[tuple[str, str, str, str], ...] = (
     ("depth_ssim", "Depth SSIM ↑", r"Depth SSIM$\uparrow$", ".3f"),
     ("depth_psnr_db", "Depth PSNR [dB] ↑", r"Depth PSNR$\uparrow$", ".1f"),
 )
+ALL_COLUMNS = COLUMNS + TRAJECTORY_COLUMNS + DEPTH_COLUMNS
+"""Every column a row may have, in table order."""
 
 
 @dataclass(frozen=True)
@@ -82,7 +84,7 @@ def table_rows(runs: list[dict[str, Any]], reference: int | None = None) -> list
         rows.append(
             TableRow(
                 label=labels[i],
-                values={key: r.get(key) for key, *_ in COLUMNS + TRAJECTORY_COLUMNS + DEPTH_COLUMNS},
+                values={key: r.get(key) for key, *_ in ALL_COLUMNS},
                 successes=round(r["success_rate"] * r["n_cases"]),
                 cases=r["n_cases"],
                 ci95=(low, high),
@@ -99,8 +101,7 @@ def table_rows(runs: list[dict[str, Any]], reference: int | None = None) -> list
 
 def _columns(rows: list[TableRow]) -> tuple[tuple[str, str, str, str], ...]:
     """The columns some row has a value in (consistency needs local weights; depth, a depth video)."""
-    every = COLUMNS + TRAJECTORY_COLUMNS + DEPTH_COLUMNS
-    return tuple(c for c in every if any(r.values[c[0]] is not None for r in rows))
+    return tuple(c for c in ALL_COLUMNS if any(r.values[c[0]] is not None for r in rows))
 
 
 def _left_out(rows: list[TableRow]) -> str:
