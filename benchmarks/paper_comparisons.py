@@ -81,6 +81,11 @@ CLAIMS: tuple[tuple[str, str, str], ...] = (
 """The paper's orderings, the row it puts higher first: Draw2Act above each baseline, and
 full >= 3-D >= 2-D >= point >= first frame RGB + depth >= first frame RGB."""
 
+MODALITY: tuple[tuple[str, str], ...] = tuple((f"{b}-rgbd", b) for b in BASELINES)
+"""Each baseline's scheme with depth generated and the RGB-D judge against RGB only and the
+RGB judge: what the modality adds to the same conditioning. d2a-bench's question, not a claim
+of the paper's; "holds" reads "the ``-rgbd`` twin does at least as well"."""
+
 
 ROW_ORDER = tuple(dict.fromkeys(n for _, names in TABLES.values() for n in names))
 """Every row once, in table order (the figures' order)."""
@@ -194,6 +199,12 @@ def main() -> None:
             lines.append(f"- {table}: {ordering_line(strong, rows[strong], weak, rows[weak])}")
         else:
             lines.append(f"- {table}: {strong} >= {weak}: not measured yet")
+    lines.append("\n## What the modality adds to each scheme (not a paper claim)\n")
+    for twin, rgb in MODALITY:
+        if twin in rows and rgb in rows:
+            lines.append(f"- {ordering_line(twin, rows[twin], rgb, rows[rgb])}")
+        else:
+            lines.append(f"- {twin} >= {rgb}: not measured yet")
     text = "\n".join(lines) + "\n"
     print(text)
     if out is not None:
