@@ -193,18 +193,15 @@ def main() -> None:
             (out / f"{name}.md").write_text(f"# {caption}\n\n{markdown}")
             (out / f"{name}.tex").write_text(latex_table(table, caption=f"d2a-bench, standard. {caption}."))
 
-    lines = ["## The paper's orderings, as measured\n"]
-    for table, strong, weak in CLAIMS:
+    def compared(strong: str, weak: str) -> str:
         if strong in rows and weak in rows:
-            lines.append(f"- {table}: {ordering_line(strong, rows[strong], weak, rows[weak])}")
-        else:
-            lines.append(f"- {table}: {strong} >= {weak}: not measured yet")
+            return ordering_line(strong, rows[strong], weak, rows[weak])
+        return f"{strong} >= {weak}: not measured yet"
+
+    lines = ["## The paper's orderings, as measured\n"]
+    lines += [f"- {table}: {compared(strong, weak)}" for table, strong, weak in CLAIMS]
     lines.append("\n## What the modality adds to each scheme (not a paper claim)\n")
-    for twin, rgb in MODALITY:
-        if twin in rows and rgb in rows:
-            lines.append(f"- {ordering_line(twin, rows[twin], rgb, rows[rgb])}")
-        else:
-            lines.append(f"- {twin} >= {rgb}: not measured yet")
+    lines += [f"- {compared(twin, rgb)}" for twin, rgb in MODALITY]
     text = "\n".join(lines) + "\n"
     print(text)
     if out is not None:
