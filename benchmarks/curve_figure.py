@@ -20,11 +20,18 @@ def two_panels() -> tuple[Any, Any, Any]:
     return fig, ax_s, ax_j
 
 
-def finish(fig: Any, axes: tuple[Any, ...], out: Path) -> None:
-    """Grids and legends on ``axes``, then the PNG at ``out``."""
+def finish(fig: Any, axes: tuple[Any, ...], out: Path, *, shared_legend: bool = False) -> None:
+    """Grids and legends on ``axes``, then the PNG at ``out``.
+
+    ``shared_legend``: one legend, right of the last axes, for figures with more lines than a
+    legend inside the axes leaves room for (it would hide the curves it names).
+    """
     for ax in axes:
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
+        if not shared_legend:
+            ax.legend(fontsize=8)
+    if shared_legend:
+        axes[-1].legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
     fig.tight_layout()
     out.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(out, dpi=110)

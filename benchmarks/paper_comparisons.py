@@ -145,7 +145,7 @@ def plot_curves(curves: dict[str, list[dict[str, Any]]], out: Path) -> None:
     from curve_figure import finish, two_panels
 
     fig, ax_s, ax_t = two_panels()
-    fig.set_size_inches(12, 4.6)
+    fig.set_size_inches(13.5, 4.6)
     for i, (name, entries) in enumerate(curves.items()):
         steps = [e["step"] for e in entries]
         # Ten colours, then the same ten dashed.
@@ -157,7 +157,7 @@ def plot_curves(curves: dict[str, list[dict[str, Any]]], out: Path) -> None:
     ax_t.set(xlabel="denoiser step", ylabel="validation trajectory L1 [px]", yscale="log")
     for axis in (ax_t.yaxis.set_major_formatter, ax_t.yaxis.set_minor_formatter):
         axis(FormatStrFormatter("%g"))
-    finish(fig, (ax_s, ax_t), out)
+    finish(fig, (ax_s, ax_t), out, shared_legend=True)
 
 
 def main() -> None:
