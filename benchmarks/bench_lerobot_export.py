@@ -30,18 +30,26 @@ def folder_bytes(path: Path) -> int:
 def write_expected(data: Path, path: Path) -> None:
     """Every frame of ``data``'s successful episodes in export order, from d2a-bench's own reader
     (what the side check compares LeRobot's loader with)."""
-    from d2a_bench.dataset.lerobot_export import _depth_mm, state_and_action
+    from d2a_bench.dataset.lerobot_features import (
+        DepthEncoding,
+        depth_frames,
+        depth_mm_of,
+        state_and_action,
+    )
     from d2a_bench.dataset.reader import episode_folders, read_episode
 
-    parts: dict[str, list[np.ndarray]] = {k: [] for k in ("state", "action", "rgb", "depth_mm", "tasks")}
+    keys = ("state", "action", "rgb", "depth", "mask", "tasks")
+    parts: dict[str, list[np.ndarray]] = {k: [] for k in keys}
     for folder in episode_folders(data):
         ep = read_episode(folder)
+        encoding = DepthEncoding(ep.depth_near_m, ep.depth_far_m)
         n = ep.rgb.shape[0]
         state, action = state_and_action(ep)
         parts["state"].append(state)
         parts["action"].append(action)
         parts["rgb"].append(ep.rgb)
-        parts["depth_mm"].append(_depth_mm(folder))
+        parts["depth"].append(depth_frames(depth_mm_of(folder), encoding))
+        parts["mask"].append(ep.mask)
         parts["tasks"].append(np.array([ep.prompt] * n))
     np.savez(path, **{k: np.concatenate(v) for k, v in parts.items()})
 
@@ -58,7 +66,8 @@ def main() -> None:
     )
     args = parser.parse_args()
 
-    from d2a_bench.dataset.lerobot_export import check_lerobot_export, export_lerobot
+    from d2a_bench.dataset.lerobot_check import check_lerobot_export
+    from d2a_bench.dataset.lerobot_export import export_lerobot
     from d2a_bench.dataset.reader import episode_folders
 
     out = Path(args.out)
@@ -93,7 +102,8 @@ def main() -> None:
             done.size_bytes,
             done.seconds,
             f"the same H.264 stream (remuxed: {check.rgb_max_abs_vs_dataset}/255 from ours)",
-            f"16-bit mm PNG, lossless ({check.depth_mismatched_pixels} pixels differ)",
+            f"8-bit over near..far, 3-channel PNG ({check.depth_mismatched_pixels} pixels differ from "
+            "the encoded source)",
         ),
     ]
     if args.minari:

@@ -1,4 +1,4 @@
-"""Pinhole camera maths, in the conventions of DESIGN.md.
+"""Pinhole camera maths, in the conventions of docs/design.md.
 
 Pixel coordinates: origin at the top-left pixel corner, x right, y down, in
 pixels; the centre of pixel (row i, column j) is (j + 0.5, i + 0.5). Camera

@@ -18,12 +18,36 @@ import torch
 from d2a_bench.errors import CheckpointError
 
 
+def check_checkpoint_target(path: Path, flag: str = "--out") -> Path:
+    """Refuses, before any training, a checkpoint path that cannot be written as a file.
+
+    Raises:
+        CheckpointError: if ``path`` is a folder (or is spelt as one, with a trailing slash), or
+            if something that is not a folder stands where its folder should be.
+    """
+    text = str(path)
+    path = Path(path)
+    if path.is_dir() or text.endswith(("/", "\\")):
+        raise CheckpointError(
+            f"{flag} {text} is a folder; {flag} names the checkpoint file, e.g. {path / 'model.pt'}"
+        )
+    for parent in path.parents:
+        if parent.exists() and not parent.is_dir():
+            raise CheckpointError(f"{flag} {text}: {parent} is a file, not a folder")
+    return path
+
+
 def save_checkpoint(path: Path, payload: dict[str, Any]) -> None:
-    """Writes atomically (a temporary file renamed into place), creating the folder."""
+    """Writes atomically (a temporary file renamed into place), creating the folder; a write that
+    fails leaves neither the temporary file nor a partial checkpoint behind."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.tmp")
-    torch.save(payload, tmp)
-    tmp.replace(path)
+    try:
+        torch.save(payload, tmp)
+        tmp.replace(path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def load_checkpoint(path: Path) -> dict[str, Any]:

@@ -22,7 +22,7 @@ class ObjectInfo:
 
 @dataclass(frozen=True, eq=False)
 class Episode:
-    """One rollout of N frames (N-1 actions), in DESIGN.md's conventions.
+    """One rollout of N frames (N-1 actions), in docs/design.md's conventions.
 
     Frame 0 is the state after ``reset``; action i takes frame i to frame i+1.
     """

@@ -70,6 +70,26 @@ def claim(root: Path, identity_file: str, wanted: dict[str, Any], kind: str) -> 
     remove_stale_temporaries(root)
 
 
+def is_fresh(root: Path) -> bool:
+    """Whether ``root`` is new or empty: what :func:`release_claim` may take back after a refusal."""
+    return not root.exists() or (root.is_dir() and not any(root.iterdir()))
+
+
+def release_claim(root: Path, identity_file: str) -> None:
+    """Takes back a :func:`claim` of a folder that held nothing before and got nothing but empty
+    folders since: the identity file goes, and the folder with it, so that the corrected command
+    finds no output of another identity there. Anything else in it is left alone."""
+    if not root.is_dir():
+        return
+    others = [p for p in root.rglob("*") if p.is_file() and p != root / identity_file]
+    if others:
+        return
+    (root / identity_file).unlink(missing_ok=True)
+    for folder in sorted((p for p in root.rglob("*") if p.is_dir()), key=lambda p: -len(p.parts)):
+        folder.rmdir()
+    root.rmdir()
+
+
 def _a(noun: str) -> str:
     return f"{'an' if noun[:1] in 'aeiou' else 'a'} {noun}"
 

@@ -3,7 +3,7 @@
 As the Draw2Act paper computes it: ``(x_i, y_i)`` is the centre of the
 object's mask in frame i, and ``d_i`` the relative depth read from the depth
 frame at that pixel, ``(z - near) / (far - near)`` clipped to [0, 1] (0 =
-nearest). Pixel coordinates follow DESIGN.md: origin at the top-left pixel
+nearest). Pixel coordinates follow docs/design.md: origin at the top-left pixel
 corner, so the centre of pixel (row r, column c) is (c + 0.5, r + 0.5).
 """
 

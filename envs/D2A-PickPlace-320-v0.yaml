@@ -6,7 +6,7 @@ description: >-
   place it on an unmarked target region; 320x320 third-person RGB-D camera.
 
 episode:
-  frames: 49          # N video frames; N-1 actions (DESIGN.md)
+  frames: 49          # N video frames; N-1 actions (docs/design.md)
   fps: 8              # one action per frame period (0.125 s)
 
 camera:

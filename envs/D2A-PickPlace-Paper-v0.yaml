@@ -6,7 +6,7 @@ description: >-
   place it on an unmarked target region; 320x320 third-person RGB-D camera.
 
 episode:
-  frames: 69          # the paper's length; N-1 actions (DESIGN.md); 4k + 1 for CogVideoX's VAE
+  frames: 69          # the paper's length; N-1 actions (docs/design.md); 4k + 1 for CogVideoX's VAE
   fps: 8              # one action per frame period (0.125 s)
 
 camera:

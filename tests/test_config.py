@@ -37,7 +37,7 @@ def test_shipped_files_parse():
 
 
 def test_default_env_matches_design():
-    """The default env records 49 frames at 8 fps and 128x128, as DESIGN.md says."""
+    """The default env records 49 frames at 8 fps and 128x128, as docs/design.md says."""
     cfg = parse_env_config(BASE)
     assert (cfg.episode.frames, cfg.episode.fps) == (49, 8)
     assert (cfg.camera.width, cfg.camera.height) == (128, 128)

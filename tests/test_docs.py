@@ -13,6 +13,8 @@ from d2a_bench.dataset.reader import iter_episodes
 
 REPO = Path(__file__).resolve().parents[1]
 PAGES = [REPO / "README.md", *sorted((REPO / "docs").glob("*.md"))]
+REPORTS = sorted((REPO / "benchmarks" / "results").rglob("*.md"))
+"""The studies' reports and the model cards kept with the figures they explain."""
 LINK = re.compile(r"\]\(([^)\s]+)\)")
 
 
@@ -40,7 +42,31 @@ def test_the_readme_is_a_front_door():
     assert len(PAGES) > 5
 
 
-@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.name)
+def test_the_generator_page_is_a_how_to():
+    """docs/generator.md says how to train and extend the generator; the studies are reports."""
+    assert len((REPO / "docs" / "generator.md").read_text().splitlines()) < 250
+    for report in ("generator_cost.md", "sampler_decoder.md", "equal_budget_tables.md", "precision.md"):
+        assert (REPO / "benchmarks" / "results" / report).exists()
+
+
+OUTSIDE = ("DESIGN" + ".md", "../" + "shared/", "draw2act-" + "paper")
+"""How a pointer to a file outside the repository was spelt (split so this file does not match)."""
+
+
+def test_nothing_points_outside_the_repository():
+    """Every pointer to the design document is to docs/design.md, which is in the repository."""
+    assert (REPO / "docs" / "design.md").exists()
+    roots = ("d2a_bench", "tests", "docs", "envs", "benchmarks", "assets")
+    files = [REPO / "README.md", REPO / "Makefile", REPO / "pyproject.toml", REPO / "benchmarks.yaml"]
+    for root in roots:
+        files += [f for f in (REPO / root).rglob("*") if f.suffix in {".py", ".md", ".yaml", ".toml", ".xml"}]
+    offending = [
+        f"{f.relative_to(REPO)}: {s}" for f in files for s in OUTSIDE if s in f.read_text(errors="ignore")
+    ]
+    assert offending == []
+
+
+@pytest.mark.parametrize("page", PAGES + REPORTS, ids=lambda p: str(p.relative_to(REPO)))
 def test_every_relative_link_resolves(page: Path):
     """Files linked exist, and so do the headings their anchors name."""
     broken = []

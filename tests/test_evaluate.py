@@ -25,7 +25,7 @@ def first_frame_run(tmp_path_factory):
 
 
 def test_run_writes_the_documented_results(first_frame_run):
-    """results.json has DESIGN.md's fields; the table and plot are written; a static video fails."""
+    """results.json has docs/design.md's fields; the table and plot are written; a static video fails."""
     out, _ = first_frame_run
     on_disk = json.loads((out / "results.json").read_text())
     for key in (

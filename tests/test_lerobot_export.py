@@ -4,6 +4,7 @@ LeRobot's own ``LeRobotDataset`` (the ``lerobot-dataset`` package, when installe
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -11,15 +12,9 @@ import pytest
 pytest.importorskip("pyarrow")
 
 from d2a_bench.cli import main
-from d2a_bench.dataset.lerobot_export import (
-    DEPTH_KEY,
-    RGB_KEY,
-    check_lerobot_export,
-    feature_stats,
-    pool_stats,
-    read_lerobot_episode,
-    sample_indices,
-)
+from d2a_bench.dataset.lerobot_check import check_lerobot_export, read_lerobot_episode
+from d2a_bench.dataset.lerobot_features import DEPTH_KEY, MASK_KEY, RGB_KEY, DepthEncoding, png
+from d2a_bench.dataset.lerobot_stats import feature_stats, pool_stats, sample_indices
 from d2a_bench.dataset.reader import episode_folders, read_episode
 
 REPO = "d2a/pickplace-test"
@@ -48,6 +43,8 @@ def test_the_layout_is_lerobots_v3(exported, small_dataset):
     assert info["codebase_version"] == "v3.0" and info["fps"] == 8 and info["total_episodes"] == 3
     assert info["total_frames"] == n and info["splits"] == {"train": "0:3"}
     assert info["features"][RGB_KEY]["dtype"] == "video" and info["features"][DEPTH_KEY]["dtype"] == "image"
+    assert info["features"][DEPTH_KEY]["shape"] == [128, 128, 3]
+    assert info["features"][MASK_KEY]["dtype"] == "string"  # an image feature would be a camera to policies
     for path in (
         "meta/stats.json",
         "meta/tasks.parquet",
@@ -58,7 +55,21 @@ def test_the_layout_is_lerobots_v3(exported, small_dataset):
         assert (exported / path).is_file(), path
     stats = json.loads((exported / "meta/stats.json").read_text())
     assert stats["observation.state"]["count"] == [n] and np.shape(stats[RGB_KEY]["mean"]) == (3, 1, 1)
-    assert np.min(stats[RGB_KEY]["min"]) >= 0.0 and np.max(stats[RGB_KEY]["max"]) <= 1.0
+    for key in (RGB_KEY, DEPTH_KEY):  # visual statistics describe LeRobot's [0, 1] floats
+        assert np.min(stats[key]["min"]) >= 0.0 and np.max(stats[key]["max"]) <= 1.0, key
+    assert np.shape(stats[DEPTH_KEY]["mean"]) == (3, 1, 1)
+
+
+def test_info_json_is_portable_and_describes_depth_and_camera(exported, small_dataset):
+    """No path of the machine that wrote it; depth's encoding and the camera are stated."""
+    text = (exported / "meta/info.json").read_text()
+    info = json.loads(text)
+    assert str(small_dataset.resolve()) not in text and str(exported.resolve()) not in text
+    assert info["d2a_bench"]["source_dataset"] == small_dataset.name
+    depth = info["features"][DEPTH_KEY]["info"]
+    assert (depth["near_m"], depth["far_m"]) == (0.85, 2.0) and "no_return" in depth
+    camera = info["d2a_bench"]["camera"]
+    assert np.shape(camera["intrinsics"]) == (3, 3) and np.shape(camera["T_world_cam"]) == (4, 4)
 
 
 def test_every_frame_reads_back_as_recorded(exported, small_dataset):
@@ -70,7 +81,12 @@ def test_every_frame_reads_back_as_recorded(exported, small_dataset):
         np.testing.assert_array_equal(got["action"][:-1], ep.actions)
         np.testing.assert_array_equal(got["action"][-1], ep.actions[-1])
         np.testing.assert_array_equal(got[RGB_KEY], ep.rgb)
-        np.testing.assert_allclose(got[DEPTH_KEY] / 1000.0, ep.depth_m, atol=1e-6)
+        enc = DepthEncoding(0.85, 2.0)
+        decoded = enc.near_m + got[DEPTH_KEY][..., 0] / 255.0 * (enc.far_m - enc.near_m)
+        np.testing.assert_allclose(decoded, np.clip(ep.depth_m, 0.85, 2.0), atol=enc.step_m / 2 + 1e-6)
+        assert (got[DEPTH_KEY][..., 0] == got[DEPTH_KEY][..., 2]).all()
+        np.testing.assert_array_equal(got[MASK_KEY], ep.mask)
+        np.testing.assert_array_equal(got["meta"]["d2a/camera/intrinsics"], ep.intrinsics)
         np.testing.assert_array_equal(got["object.pixel_xy"], ep.trajectory[:, :2])
         assert got["success"][-1] and not got["success"][0] and got["next.done"].sum() == 1
 
@@ -89,11 +105,9 @@ def test_the_check_finds_a_changed_action_and_depth(exported, small_dataset, tmp
     table = pq.read_table(path)
     rows = table.to_pylist()
     rows[3]["action"][0] += 1e-6
-    png = np.asarray(read_lerobot_episode(exported, 0)[DEPTH_KEY][0]).copy()
-    png[5, 5] ^= 1  # the lowest bit flipped (65535, no return, stays 16-bit)
-    from d2a_bench.dataset.lerobot_export import _png16
-
-    rows[0][DEPTH_KEY] = {"bytes": _png16(png), "path": None}
+    depth = np.asarray(read_lerobot_episode(exported, 0)[DEPTH_KEY][0]).copy()
+    depth[5, 5, 1] ^= 1  # the lowest bit of one channel of one pixel flipped
+    rows[0][DEPTH_KEY] = {"bytes": png(depth), "path": None}
     pq.write_table(pa.Table.from_pylist(rows, schema=table.schema), path)
     check = check_lerobot_export(copy, small_dataset, progress=False)
     assert check.state_action_mismatches == 1 and check.depth_mismatched_pixels == 1 and not check.ok
@@ -112,13 +126,45 @@ def test_statistics_pool_like_one_pass_over_all_frames():
     assert sample_indices(49) == list(range(49)) and len(sample_indices(1000)) == 177
 
 
-def test_an_export_refuses_to_overwrite_and_a_bad_repo_id(exported, small_dataset, capsys):
+@pytest.mark.parametrize("repo_id", ["../x", "bad id!", "d2a/", "/x", "a/b/c", "-x", "a..b"])
+def test_a_bad_repo_id_is_refused(small_dataset, tmp_path, capsys, repo_id):
+    """Only NAME or OWNER/NAME as the Hub spells them is written."""
+    argv = ["export-dataset", str(small_dataset), "--format", "lerobot", "--out", str(tmp_path)]
+    assert main([*argv, f"--repo-id={repo_id}"]) == 2
+    assert "expected NAME or OWNER/NAME" in capsys.readouterr().err and not any(tmp_path.iterdir())
+
+
+def test_an_export_refuses_to_overwrite_without_the_flag(exported, small_dataset, capsys):
     argv = ["export-dataset", str(small_dataset), "--format", "lerobot", "--out", str(exported.parent.parent)]
-    assert main([*argv, "--repo-id", REPO]) == 2 and "exists already" in capsys.readouterr().err
-    assert (
-        main([*argv, "--repo-id", "../x"]) == 2 and "expected NAME or OWNER/NAME" in capsys.readouterr().err
-    )
+    assert main([*argv, "--repo-id", REPO]) == 2 and "pass --overwrite" in capsys.readouterr().err
     assert main(argv) == 2 and "needs --repo-id" in capsys.readouterr().err
+
+
+def test_overwrite_never_deletes_what_is_not_an_export(small_dataset, tmp_path, capsys):
+    """A folder of the user's at OUT/REPO_ID is refused, flag or not, and left as it was."""
+    mine = tmp_path / "d2a" / "pp" / "mine.txt"
+    mine.parent.mkdir(parents=True)
+    mine.write_text("keep")
+    argv = ["export-dataset", str(small_dataset), "--format", "lerobot", "--repo-id", "d2a/pp"]
+    assert main([*argv, "--out", str(tmp_path), "--overwrite"]) == 2
+    err = capsys.readouterr().err
+    assert "is not a LeRobot export (mine.txt)" in err and "--overwrite" not in err
+    assert mine.read_text() == "keep" and sorted(p.name for p in mine.parent.iterdir()) == ["mine.txt"]
+
+
+def test_overwrite_replaces_an_export(exported, small_dataset, tmp_path):
+    """--overwrite on an export writes a complete new one in its place."""
+    import shutil
+
+    copy = tmp_path / "d2a" / "again"
+    shutil.copytree(exported, copy)
+    (copy / "meta" / "stats.json").write_text("{}")
+    argv = ["export-dataset", str(small_dataset), "--format", "lerobot", "--repo-id", "d2a/again"]
+    assert main([*argv, "--out", str(tmp_path), "--overwrite"]) == 0
+    assert (
+        json.loads((copy / "meta" / "stats.json").read_text())
+        and check_lerobot_export(copy, small_dataset, progress=False).ok
+    )
 
 
 def test_an_independent_validator_passes_the_layout(exported):
@@ -177,7 +223,66 @@ def test_lerobots_own_loader_reads_the_export(exported, small_dataset, tmp_path)
         "state_frames_differing",
         "action_frames_differing",
         "depth_pixels_differing",
+        "mask_pixels_differing",
         "tasks_differing",
     ):
         assert report[key] == 0, (key, report)
     assert report["rgb_max_abs_vs_dataset"] == 0, report
+    assert report["depth_dtype_as_loaded"] == "float32" and report["depth_shape_as_loaded"] == [3, 128, 128]
+    assert max(report["stats_error_vs_loaded"].values()) < 1e-5, report  # the statistics are of what loads
+
+
+def _side_bin() -> Path:
+    """The bin folder of the environment ``$D2A_LEROBOT_PYTHON`` names (skips the test without one)."""
+    import os
+
+    side = os.environ.get("D2A_LEROBOT_PYTHON")
+    if not side:
+        pytest.skip("set D2A_LEROBOT_PYTHON to a Python with lerobot==0.4.4 to run LeRobot's own tools")
+    return Path(side).parent
+
+
+def test_lerobots_viewer_writes_its_recording(exported, tmp_path):
+    """lerobot-dataset-viz reads every feature, depth included, and saves its .rrd file."""
+    import subprocess
+
+    argv = [str(_side_bin() / "lerobot-dataset-viz"), "--repo-id", REPO, "--root", str(exported)]
+    run = subprocess.run(
+        [*argv, "--episode-index", "0", "--save", "1", "--output-dir", str(tmp_path)],
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert [f.stat().st_size > 10_000 for f in tmp_path.glob("*.rrd")] == [True]
+
+
+def test_lerobot_trains_act_on_the_export(exported, tmp_path):
+    """lerobot-train --policy.type=act runs CPU steps on RGB and depth with a finite, falling loss."""
+    import re
+    import subprocess
+
+    argv = [
+        str(_side_bin() / "lerobot-train"),
+        f"--dataset.repo_id={REPO}",
+        f"--dataset.root={exported}",
+        "--dataset.video_backend=pyav",  # no FFmpeg shared libraries needed
+        "--policy.type=act",
+        "--policy.device=cpu",
+        "--policy.push_to_hub=false",
+        "--policy.pretrained_backbone_weights=null",  # offline: no torchvision download
+        "--steps=4",
+        "--batch_size=4",
+        "--num_workers=0",
+        "--log_freq=1",
+        "--save_freq=4",
+        "--wandb.enable=false",
+        "--eval_freq=0",
+        f"--output_dir={tmp_path / 'act'}",
+    ]
+    run = subprocess.run(argv, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr[-2000:]
+    losses = [float(x) for x in re.findall(r"\bloss:([0-9.eE+-]+)", run.stdout + run.stderr)]
+    assert len(losses) == 4 and np.isfinite(losses).all() and losses[-1] < losses[0], losses
+    saved = json.loads(next((tmp_path / "act").rglob("pretrained_model/config.json")).read_text())
+    cameras = {k: v["shape"] for k, v in saved["input_features"].items() if v["type"] == "VISUAL"}
+    assert cameras == {RGB_KEY: [3, 128, 128], DEPTH_KEY: [3, 128, 128]}  # depth is one of ACT's cameras

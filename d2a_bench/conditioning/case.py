@@ -19,7 +19,7 @@ from d2a_bench.errors import InvalidArgumentError
 class Case:
     """One benchmark input: a method generates a video from this alone.
 
-    Pixel and depth conventions are DESIGN.md's (see
+    Pixel and depth conventions are docs/design.md's (see
     :data:`d2a_bench.episode.TRAJECTORY_CONVENTIONS`).
     """
 

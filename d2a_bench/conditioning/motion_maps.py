@@ -14,7 +14,7 @@ tiny U-Net; ``generator.variants``):
 
 All maps are on a grid of ``grid`` x ``grid`` cells over the frame (the denoiser's latent grid),
 frames 1 .. N-1 (the ones the U-Net generates), float32, shaped (channels, N - 1, grid, grid).
-Coordinates follow DESIGN.md: pixels of the case's frame, origin at the top-left corner.
+Coordinates follow docs/design.md: pixels of the case's frame, origin at the top-left corner.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Checking, resampling and rescaling depth-aware trajectories ``q = (x, y, d)``.
 
-Conventions (DESIGN.md): x, y in pixels, origin at the top-left pixel corner,
+Conventions (docs/design.md): x, y in pixels, origin at the top-left pixel corner,
 x right, y down; d = relative depth in [0, 1], 0 = nearest. One point per frame.
 """
 

@@ -26,9 +26,39 @@ class ValidationReport:
         return not self.problems
 
 
+def _check_identity(root: Path, manifest: dict) -> list[str]:
+    """``dataset.json`` must read and agree with the manifest: ``generate`` resumes from it."""
+    path = root / L.IDENTITY_FILE
+    try:
+        identity = read_json(path)
+    except DatasetError as exc:
+        return [str(exc)]
+    if not isinstance(identity, dict):
+        return [f"{path}: not a JSON object"]
+    return [
+        f"{path}: {key} is {identity.get(key)!r} where {L.MANIFEST_FILE} has {manifest.get(key)!r}"
+        for key in ("schema", "env_id", "base_seed", "env_config")
+        if identity.get(key) != manifest.get(key)
+    ]
+
+
+def _check_checksum_file(folder: Path, listed: dict) -> list[str]:
+    """An episode's own ``checksums.json`` (what ``generate`` resumes from) must match the manifest."""
+    path = folder / L.CHECKSUM_FILE
+    if not folder.is_dir():
+        return []  # the missing episode files say it
+    try:
+        sums = read_json(path)
+    except DatasetError as exc:
+        return [str(exc)]
+    if sums != listed:
+        return [f"{path}: differs from the manifest's checksums of this episode (corrupt or edited)"]
+    return []
+
+
 def _check_episode(root: Path, entry: dict, frames: int, width: int, height: int) -> list[str]:
     folder = root / entry["path"]
-    problems = []
+    problems = _check_checksum_file(folder, entry["checksums"])
     for name in L.EPISODE_FILES:
         path = folder / name
         if not path.is_file():
@@ -72,7 +102,7 @@ def validate_dataset(root: Path, progress: bool = True) -> ValidationReport:
         cfg["camera"]["width"],
         cfg["camera"]["height"],
     )
-    problems: list[str] = []
+    problems: list[str] = _check_identity(root, manifest)
     entries = manifest["episodes"]
     listed = {e["path"] for e in entries}
     for folder in sorted(root.glob("episode_*")) + sorted((root / L.FAILED_DIR).glob("episode_*")):

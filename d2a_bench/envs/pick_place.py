@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from d2a_bench.camera import NO_RETURN_DEPTH_M, T_world_cam, intrinsics, project, relative_depth
 from d2a_bench.config import EnvConfig, load_env_config
 from d2a_bench.envs.success import PlaceState, judge
-from d2a_bench.envs.window import FrameWindow
+from d2a_bench.envs.window import FrameWindow, human_available
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.paths import assets_dir
 from d2a_bench.sim import objects
@@ -137,7 +137,16 @@ class PickPlaceEnv(MujocoEnv):
                 f"{', '.join(self.metadata['render_modes'])} or None"
             )
         self.config = config
-        self.metadata = {**type(self).metadata, "render_fps": round(config.episode.fps)}
+        # The class lists every mode (gymnasium.make reads it before construction); an instance lists
+        # "human" only where a window can open, so env_checker.check_env does not try it headless.
+        modes = [m for m in type(self).metadata["render_modes"] if m != "human" or human_available()]
+        if render_mode == "human":
+            modes = list(type(self).metadata["render_modes"])
+        self.metadata = {
+            **type(self).metadata,
+            "render_modes": modes,
+            "render_fps": round(config.episode.fps),
+        }
         cam = config.camera
         h, w = cam.height, cam.width
         observation_space = spaces.Dict(

@@ -21,6 +21,19 @@ SCALE = 4
 """Window pixels per pixel of a 128 px image (tiny on a screen otherwise); larger images get less."""
 
 
+def human_available() -> bool:
+    """Whether ``render_mode="human"`` can open a window here: pygame importable and, on Linux, a
+    display (or an SDL video driver) named. What an env instance advertises follows it, so that
+    Gymnasium's checker does not try the mode where it cannot work."""
+    import importlib.util
+
+    if importlib.util.find_spec("pygame") is None:
+        return False
+    return not sys.platform.startswith("linux") or bool(
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY") or os.environ.get("SDL_VIDEODRIVER")
+    )
+
+
 class FrameWindow:
     """A window that shows one RGB frame per :meth:`show` call, at most ``fps`` times a second.
 

@@ -58,7 +58,7 @@ def summarise(
     shard_size: int = 1,
     compute: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The ``results.json`` document of one run (DESIGN.md's fields, and more).
+    """The ``results.json`` document of one run (docs/design.md's fields, and more).
 
     Everything about how the run went (wall time, executor, workers, shard size,
     per-case seconds; ``wall_s`` is this run's, ``wall_s_all_runs`` that of every run that

@@ -39,7 +39,8 @@ from d2a_bench.evaluation.records import (
 from d2a_bench.evaluation.report import PLOT_FILE, SCHEMA, summarise, write_outputs
 from d2a_bench.executors import ExecutorLike, Job, Shard, Stage, owned, plan_shards, worker_state
 from d2a_bench.methods.registry import make_method
-from d2a_bench.outdir import claim, remove_stale_temporaries
+from d2a_bench.outdir import claim, is_fresh, release_claim, remove_stale_temporaries
+from d2a_bench.registration import get_env_config
 from d2a_bench.replay import EVALUATOR_REPLAY, ReplayConfig
 from d2a_bench.versions import versions
 from d2a_bench.video import Video
@@ -194,6 +195,13 @@ def _resolve_cases(
     bound = probe.bound_cases()
     if episodes is None:
         if bound is None:
+            videos = getattr(probe, "videos", None)
+            if videos is not None:  # external without its cases.json: say what is missing
+                raise InvalidArgumentError(
+                    f"--videos {videos} has no cases.json, so the cases its videos were made for are "
+                    "unknown: copy the cases.json that export-cases wrote beside the case folders, or "
+                    "give --suite NAME or --episodes N [--seed S]"
+                )
             raise InvalidArgumentError("give --suite NAME or --episodes N [--seed S]")
         if env_id is not None and env_id != bound.env_id:
             raise InvalidArgumentError(
@@ -294,6 +302,8 @@ def evaluate(
             videos=videos,
         )
         _load_policies(policy, job.outputs_depth)  # a missing or broken checkpoint fails here
+        get_env_config(env_id)  # an unknown env fails here, before the folder is claimed
+        fresh = is_fresh(out)
         claim(out, IDENTITY_FILE, {"schema": SCHEMA, **job.identity()}, "evaluation")
         done = {} if force else finished_records(out)
         # A case whose inputs changed since it was scored (an edited or deleted video) is scored again.
@@ -319,20 +329,25 @@ def evaluate(
         clock.tick(len(records))
         return f"success {wins}/{counted} ({100 * wins / counted:.0f} %)"
 
-    with owned(executor, workers) as runner:
-        stages: tuple[Stage, ...] = (Stage("score", _score_stage),)
-        if generation_gpus and not runner.places_by_resources:
-            raise InvalidArgumentError(f"--generation-gpus needs --executor ray (not {runner.name})")
-        if generation_gpus and probe_cacheable:
-            stages = (Stage("generate", _generate_stage, gpus=generation_gpus), *stages)
-        work = Job(env_id, job.to_dict(), stages, torch_threads=TORCH_THREADS, desc=f"evaluate {method}")
-        size = shard_size or runner.default_shard_size(len(todo))
-        shards = plan_shards(todo, size)
-        for _, records in runner.execute(
-            work, shards, total=episodes, progress=progress, postfix=postfix, unit="case"
-        ):
-            done.update((r["index"], r) for r in records)
-        ran = runner.describe()
+    try:
+        with owned(executor, workers) as runner:
+            stages: tuple[Stage, ...] = (Stage("score", _score_stage),)
+            if generation_gpus and not runner.places_by_resources:
+                raise InvalidArgumentError(f"--generation-gpus needs --executor ray (not {runner.name})")
+            if generation_gpus and probe_cacheable:
+                stages = (Stage("generate", _generate_stage, gpus=generation_gpus), *stages)
+            work = Job(env_id, job.to_dict(), stages, torch_threads=TORCH_THREADS, desc=f"evaluate {method}")
+            size = shard_size or runner.default_shard_size(len(todo))
+            shards = plan_shards(todo, size)
+            for _, records in runner.execute(
+                work, shards, total=episodes, progress=progress, postfix=postfix, unit="case"
+            ):
+                done.update((r["index"], r) for r in records)
+            ran = runner.describe()
+    except BaseException:
+        if fresh:  # nothing was scored into a folder this call created: the next try starts clean
+            release_claim(out, IDENTITY_FILE)
+        raise
     for folder in (
         out,
         out / SHARDS_DIR,

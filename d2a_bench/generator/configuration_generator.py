@@ -6,6 +6,7 @@ from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any, NamedTuple, Protocol
 
 from d2a_bench.autoencoder.configuration_autoencoder import AutoencoderConfig
+from d2a_bench.checks import check_count
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.generator.cogvideox.configuration_cogvideox import CogVideoXConfig
 from d2a_bench.generator.unet.configuration_unet import UNetConfig
@@ -247,6 +248,11 @@ class GeneratorTrainConfig:
         from d2a_bench.precision import check_dtype
 
         check_dtype(self.dtype)
+        # A count of 0 or below would train nothing and write an untrained checkpoint.
+        for name in ("ae_steps", "ae_batch", "steps", "batch", "val_every", "checkpoint_every", "threads"):
+            check_count(name, getattr(self, name))
+        for name in ("warmup_steps", "val_cases", "seed", "grasp_frames_before", "grasp_frames_after"):
+            check_count(name, getattr(self, name), minimum=0)
         if not 0.0 <= self.ema_decay < 1.0:
             raise InvalidArgumentError(f"ema_decay is in [0, 1) (0: no average), got {self.ema_decay}")
 
@@ -313,12 +319,16 @@ def training_preset(
     if config.cogvideox is not None and any(v is not None for v in tiny.values()):
         raise InvalidArgumentError("--widths, --blocks, --decoder and --sample-steps are for --config tiny")
     if config.cogvideox is None:
-        unet = replace(config.unet, widths=widths or config.unet.widths, blocks=blocks or config.unet.blocks)
+        unet = replace(
+            config.unet,
+            widths=config.unet.widths if widths is None else widths,
+            blocks=config.unet.blocks if blocks is None else blocks,
+        )
         config = replace(
             config,
             unet=unet,
             autoencoder=replace(config.autoencoder, decoder=decoder or config.autoencoder.decoder),
-            sample_steps=sample_steps or config.sample_steps,
+            sample_steps=config.sample_steps if sample_steps is None else sample_steps,
         )
         given = {"pretrained": pretrained, "lora_rank": lora_rank, "frames": frames, "image_size": image_size}
         if any(given.values()):

@@ -31,6 +31,11 @@ def load_generator(
     check_dtype(dtype)
     path = resolve_generator(name_or_path)
     ckpt = read_checkpoint(path)
+    if int((ckpt.get("state") or {}).get("step", 1)) < 1:
+        raise GeneratorCheckpointError(
+            f"{path} holds an untrained generator (0 denoiser steps): finish its training with "
+            "train-generator --out on the same file"
+        )
     if threads:
         torch.set_num_threads(threads)
     try:
@@ -77,6 +82,9 @@ def train_generator(
     Returns:
         The run's state: steps, wall time and its log of losses and validation figures.
     """
+    from d2a_bench.checkpoint_io import check_checkpoint_target
+
+    out = check_checkpoint_target(out)
     config = config or GeneratorConfig()
     if config.backbone == "cogvideox":
         from d2a_bench.generator.cogvideox.training_cogvideox import train_cogvideox

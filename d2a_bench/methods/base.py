@@ -19,12 +19,29 @@ from typing import Any, ClassVar
 
 from d2a_bench.cases.index import CaseSet
 from d2a_bench.conditioning.case import Case
-from d2a_bench.errors import MethodError
+from d2a_bench.errors import InvalidArgumentError, MethodError
 from d2a_bench.video import Video
 
-__all__ = ["MethodError", "Video", "VideoGenerator"]
+__all__ = ["MethodError", "Video", "VideoGenerator", "int_option"]
 """``MethodError`` and ``Video`` live below the methods (``errors``, ``video``), where the
 generators that make videos can import them; they are re-exported here for plugins."""
+
+
+def int_option(method: str, key: str, value: str | int, minimum: int | None = None) -> int:
+    """A ``--method-option KEY=VALUE`` that must be a whole number (at least ``minimum``).
+
+    Raises:
+        InvalidArgumentError: naming the method, the key and the value given.
+    """
+    try:
+        number = int(value)
+    except (TypeError, ValueError):
+        raise InvalidArgumentError(
+            f"the {method} method's {key} is a whole number, got {value!r} (--method-option {key}=N)"
+        ) from None
+    if minimum is not None and number < minimum:
+        raise InvalidArgumentError(f"the {method} method's {key} must be at least {minimum}, got {number}")
+    return number
 
 
 class VideoGenerator(abc.ABC):

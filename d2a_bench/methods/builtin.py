@@ -146,14 +146,49 @@ def read_external_video(folder: Path) -> Video:
                 depth = np.stack([read_png(f) for f in pngs]).astype(np.float32) / 1000.0
     except (OSError, ValueError) as exc:
         raise MethodError(f"cannot read the depth video in {folder} ({exc})") from exc
+    if depth is not None:
+        bad = int(np.count_nonzero(~np.isfinite(depth) | (depth < 0)))
+        if bad:  # planar depth is a distance in metres: a negative or NaN value is a broken file
+            raise MethodError(
+                f"{folder}: {bad} depth pixels are negative or not finite; depth is planar metres "
+                "(or millimetres in depth_mm), 65.535 m where nothing is seen (FORMAT.md)"
+            )
     return Video(rgb=rgb, depth_m=depth)
+
+
+def _has_depth(folder: Path) -> bool:
+    return (folder / "depth.npz").is_file() or (folder / "depth").is_dir()
+
+
+def _depth_of_all(videos: Path) -> str:
+    """``yes`` when every case folder under ``videos`` holds a depth video, ``no`` when none does.
+
+    Raises:
+        InvalidArgumentError: when some do and some do not, naming a few of the odd ones out: one
+            stray file must not decide how every other case is scored.
+    """
+    folders = sorted(d for d in videos.iterdir() if d.is_dir() and (d / "rgb.mp4").is_file())
+    with_depth = [d.name for d in folders if _has_depth(d)]
+    if not with_depth:
+        return "no"
+    if len(with_depth) == len(folders):
+        return "yes"
+    without = [d.name for d in folders if d.name not in with_depth]
+    odd = with_depth if len(with_depth) <= len(without) else without
+    raise InvalidArgumentError(
+        f"--videos {videos}: {len(with_depth)} of {len(folders)} case folders hold a depth video and "
+        f"{len(without)} do not (the odd ones out: {', '.join(odd[:3])}{', ...' if len(odd) > 3 else ''}); "
+        "make them alike, or pass "
+        "--method-option depth=no (score the RGB alone) or depth=yes (cases without depth error)"
+    )
 
 
 class External(VideoGenerator):
     """Videos someone else generated, read from ``videos/<case_id>/`` (see ``export-cases``' FORMAT.md).
 
-    Whether it has depth is decided per run: ``outputs_depth`` is true when any
-    case folder holds a depth video. Option ``label`` names the row. A
+    Whether it has depth is decided per run: ``outputs_depth`` is true when every case folder
+    holds a depth video, false when none does, and a mix is refused (``depth=yes`` / ``no``
+    decide it). Option ``label`` names the row. A
     ``cases.json`` in the videos folder (the one ``export-cases`` wrote, or a
     copy) ties the videos to their cases: the evaluator refuses other cases.
     """
@@ -180,15 +215,7 @@ class External(VideoGenerator):
         if depth not in ("auto", "yes", "no"):
             raise InvalidArgumentError("the external method's depth option is auto, yes or no")
         if depth == "auto":
-            depth = (
-                "yes"
-                if any(
-                    (d / "depth.npz").is_file() or (d / "depth").is_dir()
-                    for d in self.videos.iterdir()
-                    if d.is_dir()
-                )
-                else "no"
-            )
+            depth = _depth_of_all(self.videos)
         self.outputs_depth = depth == "yes"  # type: ignore[misc]
         self.label = label or f"external ({self.videos.name})"  # type: ignore[misc]
         self.cases = read_case_set(self.videos)

@@ -6,7 +6,7 @@ from typing import Any
 
 from d2a_bench.conditioning.case import Case
 from d2a_bench.errors import InvalidArgumentError
-from d2a_bench.methods.base import MethodError, Video, VideoGenerator
+from d2a_bench.methods.base import MethodError, Video, VideoGenerator, int_option
 
 
 class Ours(VideoGenerator):
@@ -39,16 +39,17 @@ class Ours(VideoGenerator):
         from d2a_bench.generator.variants import get_variant
 
         spec = get_variant(variant)
+        threads = int_option("ours", "threads", threads, minimum=1)
+        seed = int_option("ours", "seed", seed, minimum=0)
+        steps = None if steps is None else int_option("ours", "steps", steps, minimum=1)
         self.checkpoint = resolve_generator(checkpoint or variant)
-        self.pipeline = load_generator(checkpoint or variant, threads=int(threads), dtype=dtype)
+        self.pipeline = load_generator(checkpoint or variant, threads=threads, dtype=dtype)
         if self.pipeline.config.variant != variant:
             raise InvalidArgumentError(
                 f"{self.checkpoint} is a {self.pipeline.config.variant!r} generator, not {variant!r}"
             )
         if steps is not None:
-            if int(steps) < 1:
-                raise InvalidArgumentError("the ours method's steps must be at least 1")
-            self.pipeline.config = replace(self.pipeline.config, sample_steps=int(steps))
+            self.pipeline.config = replace(self.pipeline.config, sample_steps=steps)
         if device != "cpu":
             import torch
 
@@ -56,7 +57,7 @@ class Ours(VideoGenerator):
                 raise InvalidArgumentError(f"the ours method's device={device}, but torch sees no GPU")
             self.pipeline.to(device)
         self.variant = variant
-        self.seed = int(seed)
+        self.seed = seed
         self.outputs_depth = spec.depth  # type: ignore[misc]
         size = "paper (CogVideoX)" if self.pipeline.config.cogvideox is not None else "tiny"
         # A seed baseline's scheme on our backbone is a re-implementation, never Draw2Act nor the baseline.

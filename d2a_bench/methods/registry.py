@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 from collections.abc import Callable
 from importlib.metadata import entry_points
 from typing import Any
@@ -19,7 +20,31 @@ def _ours(**options: Any) -> VideoGenerator:
     # Imported on demand: the generator pulls in torch and diffusers.
     from d2a_bench.methods.ours import Ours
 
+    check_options("ours", Ours, options)
     return Ours(**options)
+
+
+def check_options(name: str, factory: Callable[..., Any], options: dict[str, Any]) -> None:
+    """Refuses option keys that ``factory`` does not take, naming the ones it does.
+
+    A factory that takes ``**options`` of its own is left to check them itself.
+
+    Raises:
+        InvalidArgumentError: for an unknown key.
+    """
+    try:
+        params = inspect.signature(factory).parameters.values()
+    except (TypeError, ValueError):  # a builtin or C callable: nothing to read
+        return
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+        return
+    known = [p.name for p in params if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)]
+    unknown = sorted(set(options) - set(known))
+    if unknown:
+        keys = ", ".join(known) or "none"
+        raise InvalidArgumentError(
+            f"method {name!r} has no option {', '.join(map(repr, unknown))}; its options: {keys}"
+        )
 
 
 _REGISTRY: dict[str, Factory] = {
@@ -58,6 +83,7 @@ def make_method(name: str, **options: Any) -> VideoGenerator:
             factory = ep.load()
         except Exception as exc:  # an installed plugin that fails to import
             raise InvalidArgumentError(f"method {name!r} ({ep.value}) failed to load: {exc}") from exc
+    check_options(name, factory, options)
     try:
         method = factory(**options)
     except TypeError as exc:

@@ -42,7 +42,7 @@ class TrackerConfig:
 @dataclass(frozen=True, eq=False)
 class Track:
     points: NDArray[np.float64]
-    """(N, 2) x, y [px] per frame (DESIGN.md's pixel convention)."""
+    """(N, 2) x, y [px] per frame (docs/design.md's pixel convention)."""
     found: NDArray[np.bool_]
     """(N,) whether the object was seen in that frame."""
 

@@ -7,6 +7,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 from d2a_bench.autoencoder.configuration_autoencoder import AutoencoderConfig
+from d2a_bench.checks import check_count
 from d2a_bench.errors import InvalidArgumentError
 
 VARIANTS = ("rgbd", "rgb")
@@ -44,7 +45,7 @@ class PolicyConfig:
     and depth tokens, as every other output), ``rgb`` (``rgbd`` only: a head of its own on the RGB
     tokens, before the cross-attention: depth never reaches it; on the 5 held-out cases where the
     RGB-D judge lost the wrist by ~1 rad, with joints 1-6 within 0.02 rad, an RGB-only judge
-    trained on the same data read it right, ``../shared/DESIGN.md``) or ``crop`` (a small CNN on
+    trained on the same data read it right, ``docs/design.md``) or ``crop`` (a small CNN on
     a full-resolution ``crop_px`` square of the RGB frame around the hand, whose position a head
     of its own regresses: at the autoencoder's 8x compression the hand is about one latent cell,
     and the wrist's validation error stayed at 0.31-0.36 rad from step 250 to 3000 of training
@@ -54,7 +55,7 @@ class PolicyConfig:
     ``latent`` (its ``latent_channels`` output, as the autoencoder's bottleneck) or ``features``
     (the ``widths[-1]`` channels before that 1x1 bottleneck, 8x as many numbers at the same
     16x16 grid). A plain per-frame CNN at full resolution read joints 1-6 to ~0.006 rad
-    (``../shared/DESIGN.md``) where the latent-token policy stayed at 0.008-0.020 rad."""
+    (``docs/design.md``) where the latent-token policy stayed at 0.008-0.020 rad."""
     crop_px: int = 32
     """Side of the hand crop for ``wrist_from="crop"`` [px of the policy's frames]."""
     depth_near_m: float = 0.85
@@ -124,6 +125,14 @@ class TrainConfig:
     seed: int = 0
     augment: bool = True
     threads: int = 2
+
+    def __post_init__(self) -> None:
+        # A count of 0 or below would train nothing (or only stage 1) and write an untrained checkpoint.
+        for name in ("ae_steps", "ae_batch", "steps", "batch", "clip_frames", "val_every", "threads"):
+            check_count(name, getattr(self, name))
+        for name in ("warmup_steps", "val_episodes", "val_replays", "seed"):
+            check_count(name, getattr(self, name), minimum=0)
+        check_count("checkpoint_every", self.checkpoint_every)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

@@ -57,6 +57,13 @@ def load_policy(name_or_path: str | Path) -> MultimodalPolicy:
     ckpt = load_checkpoint(path)
     if ckpt.get("schema") != CHECKPOINT_SCHEMA:
         raise CheckpointError(f"{path} is not a d2a-bench policy checkpoint ({CHECKPOINT_SCHEMA})")
+    state = ckpt.get("state") or {}
+    if state.get("stage", "policy") != "policy" or int(state.get("step", 1)) < 1:
+        # Scoring with it would report its untrained guesses as a method's failures.
+        raise CheckpointError(
+            f"{path} holds an untrained policy (stage {state.get('stage')!r}, {state.get('step')} policy "
+            "steps): finish its training with train-policy --out on the same file"
+        )
     try:
         model = MultimodalPolicy(PolicyConfig.from_dict(ckpt["policy_config"]))
         model.load_state_dict(ckpt["model"])

@@ -140,7 +140,7 @@ def hand_crops(frames: torch.Tensor, centres: torch.Tensor, size: int) -> torch.
 
     Args:
         frames: (N, 3, H, W) in [0, 1], square.
-        centres: (N, 2) crop centres (x, y) as fractions of the frame side (DESIGN.md's pixel
+        centres: (N, 2) crop centres (x, y) as fractions of the frame side (docs/design.md's pixel
             convention: 0 the left or top edge, 1 the right or bottom one).
     Returns:
         (N, 3, size, size).

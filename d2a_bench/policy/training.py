@@ -128,10 +128,13 @@ def train_policy(
     Returns:
         The final log: settings, steps, wall time and validation figures.
     """
+    from d2a_bench.checkpoint_io import check_checkpoint_target
+
+    out = check_checkpoint_target(out)
     workers = distributed.start(device)
     try:
         return _train(
-            Path(data_dir), Path(out), variant, val_dir, train, policy, autoencoder_from, progress, workers
+            Path(data_dir), out, variant, val_dir, train, policy, autoencoder_from, progress, workers
         )
     finally:
         distributed.stop(workers)

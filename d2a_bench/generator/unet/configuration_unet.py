@@ -49,6 +49,11 @@ class UNetConfig:
 
     def check(self, config: GeneratorConfig) -> None:
         levels = len(self.widths)
+        if not levels or min(self.widths) < 1 or self.blocks < 1:
+            raise InvalidArgumentError(
+                f"the U-Net needs widths of at least 1 and at least 1 block a level, got widths "
+                f"{self.widths} and {self.blocks} blocks"
+            )
         if config.autoencoder.latent_size % 2 ** (levels - 1):
             raise InvalidArgumentError(f"the latent size must halve {levels - 1} times for the U-Net")
         if any(not 0 <= lv < levels for lv in (*self.temporal_levels, *self.attention_levels)):
