@@ -8,11 +8,7 @@ the folders of ``D2A_ENVS_PATH``) with gymnasium, so
 
 from __future__ import annotations
 
-import os
-
-# MuJoCo picks its GL backend when first imported; headless EGL unless the user chose.
-os.environ.setdefault("MUJOCO_GL", "egl")
-
+import d2a_bench.gl_defaults  # noqa: F401  (before anything loads MuJoCo or Mesa)
 from d2a_bench.registration import (
     get_env_config,
     known_env_ids,

@@ -30,6 +30,7 @@ def test_ruff_lint_and_format():
     assert fmt.returncode == 0, fmt.stdout
 
 
+@pytest.mark.slow
 def test_mypy():
     """mypy type-checks the package."""
     pytest.importorskip("mypy")

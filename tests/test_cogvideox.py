@@ -39,6 +39,8 @@ from d2a_bench.generator.configuration_generator import CogVideoXConfig, preset
 from d2a_bench.generator.factory import load_generator
 from d2a_bench.generator.interface import GeneratorPipeline
 
+pytestmark = pytest.mark.slow  # the paper path: minutes on 2 cores; .ci/run runs it after make test
+
 
 @pytest.fixture(scope="module")
 def folder(tmp_path_factory) -> Path:

@@ -41,6 +41,61 @@ def test_passes_gymnasium_env_checker(make, env_id, monkeypatch):
     check_env(env.unwrapped, skip_render_check=False)
 
 
+def test_passes_gymnasium_env_checker_without_a_display(make, monkeypatch):
+    """Headless, the instance does not advertise the human mode, so check_env passes as it is."""
+    for name in ("DISPLAY", "WAYLAND_DISPLAY", "SDL_VIDEODRIVER"):
+        monkeypatch.delenv(name, raising=False)
+    env = make(DEFAULT_ENV, render_mode="rgb_array")
+    assert "human" not in env.unwrapped.metadata["render_modes"]
+    check_env(env.unwrapped, skip_render_check=False)
+
+
+def test_record_video_writes_an_episode(tmp_path):
+    """Gymnasium's RecordVideo (with the video extra, MoviePy) writes the episode's MP4."""
+    import gymnasium
+    from gymnasium.wrappers import RecordVideo
+
+    pytest.importorskip("moviepy", reason="pip install 'd2a-bench[video]'")
+    env = RecordVideo(gymnasium.make(DEFAULT_ENV, render_mode="rgb_array"), str(tmp_path), lambda i: True)
+    env.reset(seed=0)
+    for _ in range(48):
+        env.step(env.action_space.sample())
+    env.close()
+    assert [f.stat().st_size > 1000 for f in tmp_path.glob("*.mp4")] == [True]
+
+
+def test_async_vector_env_after_a_reset_in_the_same_process(tmp_path):
+    """make_vec's async mode (forked workers) after an env already rendered here: it resets and
+    steps instead of hanging (a subprocess, so that a regression fails on its timeout)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import gymnasium, d2a_bench\n"
+        "e = gymnasium.make('D2A-PickPlace-v0'); e.reset(seed=0)\n"
+        "v = gymnasium.make_vec('D2A-PickPlace-v0', num_envs=2, vectorization_mode='async')\n"
+        "obs, _ = v.reset(seed=0); v.step(v.action_space.sample()); v.close()\n"
+        "print(obs['rgb'].shape)\n"
+    )
+    import os
+    import signal
+
+    proc = subprocess.Popen(
+        [sys.executable, "-c", code],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=tmp_path,
+        start_new_session=True,  # its forked workers too are killed on a timeout
+    )
+    try:
+        out, err = proc.communicate(timeout=180)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        pytest.fail("make_vec's async mode hung after an env rendered in the same process")
+    assert proc.returncode == 0 and "(2, 128, 128, 3)" in out, err[-2000:]
+
+
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_spaces_and_observation(make, env_id):
     """Observations hold RGB, metric depth and 8 joint values inside their spaces."""

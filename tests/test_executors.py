@@ -246,6 +246,7 @@ def test_gpu_tasks_the_cluster_cannot_hold_are_refused(local_ray, bounded, tmp_p
         )
 
 
+@pytest.mark.slow
 def test_ray_scores_to_the_same_results_as_the_local_pool(local_ray, bounded, tmp_path):
     """Same results.json (less its timing fields), videos and pictures from Ray and from local workers.
 
@@ -276,6 +277,7 @@ def test_ray_scores_to_the_same_results_as_the_local_pool(local_ray, bounded, tm
     ]
 
 
+@pytest.mark.slow
 def test_a_worker_killed_mid_shard_costs_only_its_shard(local_ray, bounded, tmp_path):
     """SIGKILL in the middle of a shard: Ray redoes it, the run completes, nothing half-written stays."""
     marker = tmp_path / "killed.pid"
@@ -340,6 +342,7 @@ def test_a_killed_generation_worker_leaves_a_complete_dataset(local_ray, bounded
     assert _tree(out) == _tree(small_dataset)
 
 
+@pytest.mark.slow
 def test_killing_the_parent_ends_its_local_workers_quietly(tmp_path):
     """kill -9 of an evaluate with two local workers: they end with it, with no traceback or warning."""
     import re

@@ -529,6 +529,7 @@ def test_ours_is_a_method_with_checks(trained, case, tmp_path, monkeypatch):
         make_method("ours", checkpoint=str(tmp_path / "junk.pt"))
 
 
+@pytest.mark.slow
 def test_torchrun_data_parallel_steps_are_the_single_process_steps(small_dataset, tmp_path):
     """Two gloo processes, each on half of every batch, end where one process on whole batches ends.
 

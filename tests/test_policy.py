@@ -148,6 +148,7 @@ def test_bad_checkpoints_are_named(tmp_path, tiny_checkpoint):
         load_policy(other)
 
 
+@pytest.mark.slow
 def test_torchrun_gradients_are_the_single_process_gradients(small_dataset, tmp_path):
     """Two gloo processes, each with half of a batch, get the gradients of one process on all of it."""
     from ddp_train import policy_gradients, torchrun
@@ -162,6 +163,7 @@ def test_torchrun_gradients_are_the_single_process_gradients(small_dataset, tmp_
     assert max(float(g.abs().max()) for g in a.values()) > 1e-3  # not a vacuous comparison
 
 
+@pytest.mark.slow
 def test_torchrun_training_ends_where_one_process_ends(small_dataset, tmp_path):
     """`train_policy` under torchrun (both stages data-parallel) ends on the single-process weights.
 
@@ -184,6 +186,7 @@ def test_torchrun_training_ends_where_one_process_ends(small_dataset, tmp_path):
         assert torch.allclose(a["model"][name], b["model"][name], atol=1e-6), name
 
 
+@pytest.mark.slow
 def test_a_policy_trains_on_the_paper_env_and_scores_its_videos(tmp_path):
     """D2A-PickPlace-Paper-v0 (69 frames at 320x320): train-policy resizes its episodes to the
     policy's 128x128 and widens the temporal positions to 69 frames; evaluate reads and replays

@@ -17,6 +17,7 @@ def _rows(ep):
     return joints, ep.gripper
 
 
+@pytest.mark.slow
 def test_replaying_the_expert_reproduces_its_outcome(make):
     """On 20 seeds, replaying the expert's own commands gives the expert's outcome, object path and frames."""
     env, judge = make(), make()

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from d2a_bench.config import DepthConfig
 from d2a_bench.trajectory import depth_at, mask_centre, trajectory_from_masks
@@ -52,6 +53,7 @@ def test_recorded_trajectory_follows_the_object(small_dataset):
         assert ep.trajectory_visible[0]
 
 
+@pytest.mark.slow
 def test_mask_centres_agree_with_projected_centres(make):
     """Over 50 seeds at 128x128, mask centres lie within 1.5 px of the projected 3-D centre on average."""
     from d2a_bench.camera import project

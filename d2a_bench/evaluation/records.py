@@ -17,15 +17,12 @@ from typing import Any
 from d2a_bench.outdir import write_json, write_text_atomically
 
 SHARDS_DIR = "shards"
-LEGACY_CASES_FILE = "cases.jsonl"
-"""Where runs of d2a-bench 0.1 before executors kept their records (read on resume)."""
 RUNS_FILE = "runs.json"
 """Wall time of every ``evaluate`` run on the folder, killed ones included."""
 
 
 def _record_files(out: Path) -> list[Path]:
-    files = [out / LEGACY_CASES_FILE, *sorted((out / SHARDS_DIR).glob("cases-*.jsonl"))]
-    return [f for f in files if f.is_file()]
+    return [f for f in sorted((out / SHARDS_DIR).glob("cases-*.jsonl")) if f.is_file()]
 
 
 def _read_records(path: Path) -> list[dict[str, Any]]:

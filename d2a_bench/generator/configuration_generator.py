@@ -17,7 +17,6 @@ BACKBONES = ("unet", "cogvideox")
 ``cogvideox``: the paper config, diffusers' pretrained CogVideoX with the paper's changes
 (``generator.cogvideox``)."""
 
-REMOVED_BACKBONES = {"dit": "the home-made DiT of d2a-bench 0.1 (replaced by the pretrained CogVideoX)"}
 """Backbones older checkpoints may name, and why they no longer load."""
 
 
@@ -149,11 +148,12 @@ class GeneratorConfig:
     @staticmethod
     def from_dict(data: dict[str, Any]) -> GeneratorConfig:
         """From :meth:`to_dict`, also of checkpoints written before a field was added or removed."""
-        backbone = data.get("backbone", "dit")  # checkpoints from before the U-Net hold a DiT
-        if backbone in REMOVED_BACKBONES:
+        if data.get("backbone") not in BACKBONES:
+            # d2a-bench 0.1's home-made DiT wrote no backbone (or "dit"); no saved artefact is one.
             raise InvalidArgumentError(
-                f"a checkpoint of {REMOVED_BACKBONES[backbone]}: it no longer loads; retrain it with "
-                "d2a-bench train-generator (--config tiny, or --config paper on a pretrained CogVideoX)"
+                f"a generator of backbone {data.get('backbone')!r} (d2a-bench 0.1's DiT, or not a "
+                "generator config): it does not load; retrain it with d2a-bench train-generator "
+                "(--config tiny, or --config paper on a pretrained CogVideoX)"
             )
         known = {f.name for f in fields(GeneratorConfig)}
         data = {k: v for k, v in data.items() if k in known}  # the DiT's width, depth, patches ...

@@ -8,11 +8,10 @@ create environments before forking if you like, but render only after.
 
 from __future__ import annotations
 
-import os
-
-os.environ.setdefault("MUJOCO_GL", "egl")
-
+# MUJOCO_GL and LP_NUM_THREADS are set before this import of mujoco: d2a_bench/__init__.py,
+# which Python runs before any d2a_bench module, imports d2a_bench.gl_defaults first.
 import atexit
+import os
 import weakref
 
 import mujoco
