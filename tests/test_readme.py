@@ -67,3 +67,13 @@ def test_evaluate_workers_exit_without_tracebacks(tmp_path: Path):
     assert "| first-frame" in run.stdout
     for noise in ("Traceback", "Exception ignored", "Warning"):
         assert noise not in run.stderr, run.stderr
+
+
+def test_ci_runs_every_test_and_the_smoke_check():
+    """.ci/run runs the default tests, then those marked slow, then the smoke check: the default
+    run's speed costs no coverage."""
+    ci = (REPO / ".ci" / "run").read_text()
+    lines = [line.strip() for line in ci.splitlines() if line.strip() and not line.startswith("#")]
+    order = [lines.index(step) for step in ("make test", "make test-slow")]
+    assert order[0] < order[1] and any("check --suite smoke" in line for line in lines[order[1] :])
+    assert "-m slow" in (REPO / "Makefile").read_text()

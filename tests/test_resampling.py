@@ -106,7 +106,7 @@ def test_evaluate_external_resample_scores_baseline_shaped_videos(exported_with_
         (videos / name).mkdir()
         write_mp4(videos / name / "rgb.mp4", np.repeat(frame[None], frames, 0), 8.0)
     argv = ["evaluate", "--method", "external", "--videos", str(videos), "--resample"]
-    assert main([*argv, "--out", str(tmp_path / "refused")]) == 0
+    assert main([*argv, "--out", str(tmp_path / "refused")]) == 1  # every case errored: exit 1
     refused = json.loads((tmp_path / "refused" / "results.json").read_text())
     assert refused["n_errors"] == 2 and all("--resample-aspect" in c["error"] for c in refused["cases"])
     assert main([*argv, "--resample-aspect", "stretch", "--out", str(tmp_path / "r")]) == 0
