@@ -53,7 +53,7 @@ def float32_variant(export: Path, out: Path) -> Path:
             level = np.asarray(Image.open(io.BytesIO(row[DEPTH]["bytes"])))[..., 0].astype(np.float32)
             metres = enc["near_m"] + level / 255.0 * (enc["far_m"] - enc["near_m"])
             buffer = io.BytesIO()
-            Image.fromarray(metres.astype(np.float32), mode="F").save(buffer, format="TIFF")
+            Image.fromarray(metres.astype(np.float32)).save(buffer, format="TIFF")  # mode F
             row[DEPTH] = {"bytes": buffer.getvalue(), "path": None}
             values.append(metres)
         pq.write_table(pa.Table.from_pylist(rows, schema=table.schema), path)

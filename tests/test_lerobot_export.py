@@ -246,7 +246,11 @@ def test_lerobots_viewer_writes_its_recording(exported, tmp_path):
     """lerobot-dataset-viz reads every feature, depth included, and saves its .rrd file."""
     import subprocess
 
-    argv = [str(_side_bin() / "lerobot-dataset-viz"), "--repo-id", REPO, "--root", str(exported)]
+    side = _side_bin()
+    probe = subprocess.run([str(side / "python"), "-c", "import torchcodec.decoders"], capture_output=True)
+    if probe.returncode != 0:  # the viewer has no video-backend flag: it decodes with torchcodec
+        pytest.skip("lerobot-dataset-viz needs torchcodec's FFmpeg shared libraries (docs/datasets.md)")
+    argv = [str(side / "lerobot-dataset-viz"), "--repo-id", REPO, "--root", str(exported)]
     run = subprocess.run(
         [*argv, "--episode-index", "0", "--save", "1", "--output-dir", str(tmp_path)],
         capture_output=True,
