@@ -290,3 +290,18 @@ def test_lerobot_trains_act_on_the_export(exported, tmp_path):
     saved = json.loads(next((tmp_path / "act").rglob("pretrained_model/config.json")).read_text())
     cameras = {k: v["shape"] for k, v in saved["input_features"].items() if v["type"] == "VISUAL"}
     assert cameras == {RGB_KEY: [3, 128, 128], DEPTH_KEY: [3, 128, 128]}  # depth is one of ACT's cameras
+
+
+def test_the_printed_load_line_loads_the_export(small_dataset, tmp_path, capsys):
+    """The line export-dataset prints, run as printed in LeRobot's environment, loads a frame;
+    it names PyAV, so it needs no FFmpeg shared libraries."""
+    import subprocess
+
+    side = _side_bin()
+    argv = ["export-dataset", str(small_dataset), "--format", "lerobot", "--repo-id", "d2a/line"]
+    assert main([*argv, "--out", str(tmp_path)]) == 0
+    line = capsys.readouterr().out.strip().splitlines()[-1].removeprefix("load it with LeRobot: ")
+    assert "video_backend='pyav'" in line and str(tmp_path) in line
+    code = f"from lerobot.datasets.lerobot_dataset import LeRobotDataset\nds = {line}\nprint(ds[0]['index'])"
+    run = subprocess.run([str(side / "python"), "-c", code], capture_output=True, text=True)
+    assert run.returncode == 0 and run.stdout.strip() == "tensor(0)", run.stderr[-2000:]

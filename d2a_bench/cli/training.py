@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 from d2a_bench.cli.common import (
     Subcommands,
@@ -14,20 +15,18 @@ from d2a_bench.cli.common import (
 )
 
 
+def given(args: argparse.Namespace, *names: str) -> dict[str, Any]:
+    """The options among ``names`` the user gave (not None), as keyword arguments of a config."""
+    return {name: getattr(args, name) for name in names if getattr(args, name) is not None}
+
+
 def run_train_policy(args: argparse.Namespace) -> int:
     from d2a_bench.checkpoint_io import check_checkpoint_target
     from d2a_bench.policy.configuration_policy import PolicyConfig, TrainConfig
     from d2a_bench.policy.training import train_policy
 
     check_checkpoint_target(args.out)  # as typed: "runs/" means a folder
-
-    asked = (
-        ("steps", args.steps),
-        ("ae_steps", args.ae_steps),
-        ("val_replays", args.val_replays),
-        ("threads", args.threads),
-    )
-    train = TrainConfig(**{k: v for k, v in asked if v is not None})
+    train = TrainConfig(**given(args, "steps", "ae_steps", "val_replays", "threads"))
     state = train_policy(
         Path(args.data),
         Path(args.out),
@@ -59,19 +58,19 @@ def run_train_generator(args: argparse.Namespace) -> int:
     from d2a_bench.generator.configuration_generator import training_preset
 
     check_checkpoint_target(args.out)  # as typed: "runs/" means a folder
-
-    asked = (
-        ("steps", args.steps),
-        ("ae_steps", args.ae_steps),
-        ("val_cases", args.val_cases),
-        ("val_every", args.val_every),
-        ("batch", args.batch),
-        ("dtype", args.dtype),
-        ("ema_decay", args.ema_decay),
-        ("object_loss_weight", args.object_loss_weight),
-        ("grasp_loss_weight", args.grasp_loss_weight),
-        ("sampler_timesteps", args.sampler_timesteps or None),
-        ("threads", args.threads),
+    asked = given(
+        args,
+        "steps",
+        "ae_steps",
+        "val_cases",
+        "val_every",
+        "batch",
+        "dtype",
+        "ema_decay",
+        "object_loss_weight",
+        "grasp_loss_weight",
+        "sampler_timesteps",
+        "threads",
     )
     config, train = training_preset(
         args.config,
@@ -85,7 +84,7 @@ def run_train_generator(args: argparse.Namespace) -> int:
         blocks=args.blocks,
         decoder=args.decoder,
         sample_steps=args.sample_steps,
-        **{k: v for k, v in asked if v is not None},
+        **asked,
     )
     from d2a_bench.generator.factory import train_generator
 
