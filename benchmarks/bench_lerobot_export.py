@@ -33,7 +33,6 @@ def write_expected(data: Path, path: Path) -> None:
     from d2a_bench.dataset.lerobot_features import (
         DepthEncoding,
         depth_frames,
-        depth_mm_of,
         state_and_action,
     )
     from d2a_bench.dataset.reader import episode_folders, read_episode
@@ -48,7 +47,7 @@ def write_expected(data: Path, path: Path) -> None:
         parts["state"].append(state)
         parts["action"].append(action)
         parts["rgb"].append(ep.rgb)
-        parts["depth"].append(depth_frames(depth_mm_of(folder), encoding))
+        parts["depth"].append(depth_frames(ep.depth_m, encoding))
         parts["mask"].append(ep.mask)
         parts["tasks"].append(np.array([ep.prompt] * n))
     np.savez(path, **{k: np.concatenate(v) for k, v in parts.items()})

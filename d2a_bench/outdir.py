@@ -79,15 +79,8 @@ def release_claim(root: Path, identity_file: str) -> None:
     """Takes back a :func:`claim` of a folder that held nothing before and got nothing but empty
     folders since: the identity file goes, and the folder with it, so that the corrected command
     finds no output of another identity there. Anything else in it is left alone."""
-    if not root.is_dir():
-        return
-    others = [p for p in root.rglob("*") if p.is_file() and p != root / identity_file]
-    if others:
-        return
-    (root / identity_file).unlink(missing_ok=True)
-    for folder in sorted((p for p in root.rglob("*") if p.is_dir()), key=lambda p: -len(p.parts)):
-        folder.rmdir()
-    root.rmdir()
+    if root.is_dir() and not any(p.is_file() and p != root / identity_file for p in root.rglob("*")):
+        shutil.rmtree(root)
 
 
 def _a(noun: str) -> str:

@@ -22,7 +22,6 @@ from d2a_bench.dataset.lerobot_features import (
     DepthEncoding,
     decode_mask_rle,
     depth_frames,
-    depth_mm_of,
     require_pyarrow,
     state_and_action,
 )
@@ -180,7 +179,7 @@ def check_lerobot_export(path: Path, root: Path, progress: bool = True) -> LeRob
             state, action = state_and_action(ep)
             same = (got["observation.state"] == state).all(axis=1) & (got["action"] == action).all(axis=1)
             state_bad += int(n - same.sum()) + abs(len(got["action"]) - n)
-            depth_bad += _differing(got[DEPTH_KEY], depth_frames(depth_mm_of(folder), depth))
+            depth_bad += _differing(got[DEPTH_KEY], depth_frames(ep.depth_m, depth))
             mask_bad += _differing(got[MASK_KEY], ep.mask)
             if got[RGB_KEY].shape != ep.rgb.shape:
                 rgb_worst = 255

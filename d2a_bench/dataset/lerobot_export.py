@@ -62,7 +62,6 @@ from d2a_bench.dataset.lerobot_features import (
     DepthEncoding,
     data_schema,
     depth_frames,
-    depth_mm_of,
     encode_mask_rle,
     features,
     png,
@@ -176,7 +175,6 @@ def install(staging: Path, dest: Path) -> None:
 
 def frame_rows(
     ep: Episode,
-    folder: Path,
     success: NDArray[np.bool_],
     task: int,
     index: int,
@@ -196,7 +194,7 @@ def frame_rows(
         "object.relative_depth": ep.trajectory[:, 2],
         "object.visible": ep.trajectory_visible,
     }
-    depth_u8 = depth_frames(depth_mm_of(folder), depth)
+    depth_u8 = depth_frames(ep.depth_m, depth)
     rows, size = [], 0
     for i in range(n):
         row = {k: (v[i].tolist() if np.ndim(v) > 1 else v[i].item()) for k, v in columns.items()}
@@ -350,7 +348,7 @@ def write_episodes(
                 )
             written.codec.add(ep.rgb, rendered)
             task = written.tasks.setdefault(ep.prompt, len(written.tasks))
-            rows, stats, size = frame_rows(ep, folder, success, task, index, frames, depth)
+            rows, stats, size = frame_rows(ep, success, task, index, frames, depth)
             where = data.add(rows, size)
             video = videos.add(folder / "rgb.mp4", ep.n_frames, ep.fps)
             written.episodes.append(episode_row(ep, folder, index, frames, where, video, stats))

@@ -6,12 +6,13 @@ from __future__ import annotations
 import io
 import json
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from d2a_bench.camera import relative_depth
+from d2a_bench.config import DepthConfig
 from d2a_bench.episode import Episode
 from d2a_bench.errors import MissingExtraError
 
@@ -39,21 +40,18 @@ def require_pyarrow() -> Any:
 
 
 @dataclass(frozen=True)
-class DepthEncoding:
-    """How depth becomes ``observation.images.depth``: clipped to [near_m, far_m], 0..255."""
-
-    near_m: float
-    far_m: float
+class DepthEncoding(DepthConfig):
+    """How depth becomes ``observation.images.depth``: the relative depth of the env's
+    ``near_m`` / ``far_m`` (:func:`d2a_bench.camera.relative_depth`, clipped) in 256 levels."""
 
     @property
     def step_m(self) -> float:
         """Depth between two levels [m]."""
         return (self.far_m - self.near_m) / 255.0
 
-    def encode(self, depth_mm: NDArray[np.uint16]) -> NDArray[np.uint8]:
-        """(N, H, W) millimetres -> (N, H, W) levels; no return (65535) reads as far (255)."""
-        depth_m = np.clip(depth_mm.astype(np.float64) / 1000.0, self.near_m, self.far_m)
-        return np.rint((depth_m - self.near_m) / (self.far_m - self.near_m) * 255.0).astype(np.uint8)
+    def encode(self, depth_m: NDArray[np.floating]) -> NDArray[np.uint8]:
+        """(N, H, W) planar depth [m] -> (N, H, W) levels; no return (65.535 m) reads as far (255)."""
+        return np.rint(relative_depth(depth_m, self) * 255.0).astype(np.uint8)
 
     def describe(self) -> dict[str, Any]:
         """What ``meta/info.json`` says of it."""
@@ -130,12 +128,6 @@ def state_and_action(ep: Episode) -> tuple[NDArray[np.float64], NDArray[np.float
     return state, np.concatenate([ep.actions, ep.actions[-1:]], axis=0).astype(np.float32)
 
 
-def depth_mm_of(folder: Path) -> NDArray[np.uint16]:
-    """An episode's depth exactly as stored (uint16 millimetres)."""
-    with np.load(folder / "depth_mm.npz") as data:
-        return np.asarray(data["depth_mm"], dtype=np.uint16)
-
-
 def png(frame: NDArray[np.uint8]) -> bytes:
     """One (H, W) or (H, W, 3) uint8 frame as PNG bytes."""
     from PIL import Image
@@ -145,9 +137,9 @@ def png(frame: NDArray[np.uint8]) -> bytes:
     return buffer.getvalue()
 
 
-def depth_frames(depth_mm: NDArray[np.uint16], depth: DepthEncoding) -> NDArray[np.uint8]:
+def depth_frames(depth_m: NDArray[np.floating], depth: DepthEncoding) -> NDArray[np.uint8]:
     """(N, H, W, 3): the encoded depth in each of three channels, as the PNGs hold it."""
-    return np.repeat(depth.encode(depth_mm)[..., None], 3, axis=-1)
+    return np.repeat(depth.encode(depth_m)[..., None], 3, axis=-1)
 
 
 def encode_mask_rle(mask: NDArray[np.bool_]) -> str:

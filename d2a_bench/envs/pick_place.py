@@ -139,9 +139,8 @@ class PickPlaceEnv(MujocoEnv):
         self.config = config
         # The class lists every mode (gymnasium.make reads it before construction); an instance lists
         # "human" only where a window can open, so env_checker.check_env does not try it headless.
-        modes = [m for m in type(self).metadata["render_modes"] if m != "human" or human_available()]
-        if render_mode == "human":
-            modes = list(type(self).metadata["render_modes"])
+        show_human = render_mode == "human" or human_available()
+        modes = [m for m in type(self).metadata["render_modes"] if m != "human" or show_human]
         self.metadata = {
             **type(self).metadata,
             "render_modes": modes,

@@ -128,11 +128,19 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         # A count of 0 or below would train nothing (or only stage 1) and write an untrained checkpoint.
-        for name in ("ae_steps", "ae_batch", "steps", "batch", "clip_frames", "val_every", "threads"):
+        for name in (
+            "ae_steps",
+            "ae_batch",
+            "steps",
+            "batch",
+            "clip_frames",
+            "val_every",
+            "checkpoint_every",
+            "threads",
+        ):
             check_count(name, getattr(self, name))
         for name in ("warmup_steps", "val_episodes", "val_replays", "seed"):
             check_count(name, getattr(self, name), minimum=0)
-        check_count("checkpoint_every", self.checkpoint_every)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
