@@ -152,6 +152,15 @@ def test_overwrite_never_deletes_what_is_not_an_export(small_dataset, tmp_path, 
     assert mine.read_text() == "keep" and sorted(p.name for p in mine.parent.iterdir()) == ["mine.txt"]
 
 
+def test_an_out_that_is_a_file_is_refused(small_dataset, tmp_path, capsys):
+    """--out naming a file: one line, exit 2, the file untouched."""
+    out = tmp_path / "afile"
+    out.write_text("keep")
+    argv = ["export-dataset", str(small_dataset), "--format", "lerobot", "--repo-id", "d2a/pp"]
+    assert main([*argv, "--out", str(out)]) == 2
+    assert "is a file" in capsys.readouterr().err and out.read_text() == "keep"
+
+
 def test_overwrite_replaces_an_export(exported, small_dataset, tmp_path):
     """--overwrite on an export writes a complete new one in its place."""
     import shutil

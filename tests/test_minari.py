@@ -89,3 +89,12 @@ def test_replay_check_names_an_episode_its_actions_do_not_reproduce(exported, sm
         data_format="hdf5",
     )
     assert check_minari_dataset("d2a/pickplace/tampered-v0") == [f"episode 0 (seed {ep.seed})"]
+
+
+def test_an_out_that_is_a_file_is_refused(small_dataset, tmp_path, capsys):
+    """--out naming a file: one line, exit 2, the file untouched."""
+    out = tmp_path / "afile"
+    out.write_text("keep")
+    argv = ["export-dataset", str(small_dataset), "--format", "minari", "--name", "d2a/pp/x-v0"]
+    assert main([*argv, "--out", str(out)]) == 2
+    assert "is a file" in capsys.readouterr().err and out.read_text() == "keep"

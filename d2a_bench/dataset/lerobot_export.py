@@ -143,9 +143,13 @@ def check_destination(dest: Path, overwrite: bool) -> None:
     """Checks that the export may go to ``dest``: a new folder, or a previous export to replace.
 
     Raises:
-        DatasetError: if ``dest`` holds anything but an export (never deleted, with or without
-            ``overwrite``), or holds an export and ``overwrite`` is not given.
+        DatasetError: if a file stands where one of ``dest``'s folders should be, ``dest`` holds
+            anything but an export (never deleted, with or without ``overwrite``), or holds an
+            export and ``overwrite`` is not given.
     """
+    blocking = next((p for p in dest.parents if p.exists() and not p.is_dir()), None)
+    if blocking is not None:
+        raise DatasetError(f"{blocking} is a file, so {dest} cannot be made; choose another --out")
     if not dest.exists():
         return
     foreign = [p.name for p in dest.iterdir()] if dest.is_dir() else [dest.name]

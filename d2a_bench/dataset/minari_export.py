@@ -119,6 +119,8 @@ def export_minari(
     if not folders:
         raise DatasetError(f"{root} holds no successful episodes to export")
     if out is not None:
+        if Path(out).exists() and not Path(out).is_dir():
+            raise DatasetError(f"--out {out} is a file; it names Minari's datasets folder")
         os.environ["MINARI_DATASETS_PATH"] = str(Path(out).resolve())
     if name in minari.list_local_datasets():
         if not overwrite:
