@@ -151,7 +151,7 @@ def _read_levels(sec: Section) -> tuple[Level, ...]:
                 low,
                 high,
                 targets.number(name, 0.0),
-                starts.number(name, 0.0) if name in starts else 0.0,
+                starts.number(name, 0.0),
             )
         )
     heights.close()

@@ -16,7 +16,10 @@ camera:
   fovy_deg: 48
   width: 128
   height: 128
-  perturbation: {position_m: 0.03, lookat_m: 0.02}   # per episode, uniform on each axis
+  # Per episode, uniform on each axis. Narrowed from {0.03, 0.02}: judges trained on the mix alone
+  # replayed ground truth of the hard level at 25/40 with it, 36/40 at {0.01, 0.007}, 35/40 at none
+  # (docs/suites.md, 'The hard level's camera').
+  perturbation: {position_m: 0.01, lookat_m: 0.01}
 
 render:
   # collision: the Panda's low-poly convex meshes (4.4 ms per RGB-D frame here);

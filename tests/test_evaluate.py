@@ -10,6 +10,7 @@ from conftest import EXTERNAL_SEED
 
 from d2a_bench.cli import main
 from d2a_bench.errors import InvalidArgumentError
+from d2a_bench.evaluation.check import run_check
 from d2a_bench.evaluation.report import merge_report, paired, sign_test_p
 from d2a_bench.evaluation.runner import evaluate
 from d2a_bench.methods import registry
@@ -229,6 +230,8 @@ def test_check_runs_a_group_and_an_entry_with_another_judge(tmp_path, capsys):
     assert "a first-frame: success 0.0 %" in printed and "b still-rgb: success 0.0 %" in printed
     doc = json.loads((out / "b" / "still-rgb" / "results.json").read_text())
     assert doc["method"] == "first-frame" and doc["cases"][0]["policy"] == "rgb"
+    with pytest.raises(InvalidArgumentError, match=r"known suites: a, b; groups: both"):
+        run_check("neither", out, benchmarks=bench, progress=False)
 
 
 def test_external_videos_are_scored_against_their_own_cases(exported_with_videos, tmp_path, caplog):

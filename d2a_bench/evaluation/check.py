@@ -46,7 +46,12 @@ def run_check(
                 member, Path(out) / member, benchmarks=benchmarks, workers=workers, progress=progress
             )
         ]
-    suite = get_suite(suite_name, benchmarks)
+    try:
+        suite = get_suite(suite_name, benchmarks)
+    except InvalidArgumentError as exc:
+        if not groups:
+            raise
+        raise InvalidArgumentError(f"{exc}; groups: {', '.join(sorted(groups))}") from None
     if not suite.methods:
         raise InvalidArgumentError(f"suite {suite_name!r} lists no methods to check")
     results = []

@@ -144,6 +144,8 @@ def clear_grasp_yaw(yaw: float, symmetry_deg: float, item: PlacedObject, layout:
     and wall is kept as it is (the one nearest yaw 0), else the clearest one. Crowded scenes only
     (look-alikes a gripper width away, boxes, walls): ``-v0``'s grasps are left as they were.
     """
+    if symmetry_deg >= 360:  # one grasp only: nothing to choose
+        return yaw
     others: list[Footprint] = [
         Disc(*o.xy_m, o.geometry.footprint_radius_m)
         for k, o in enumerate((layout.object, *layout.distractors))
@@ -156,8 +158,6 @@ def clear_grasp_yaw(yaw: float, symmetry_deg: float, item: PlacedObject, layout:
     if not others:
         return yaw
     period = math.radians(symmetry_deg) if symmetry_deg > 0 else math.pi / 12
-    if symmetry_deg >= 360:
-        return yaw
     candidates = sorted(
         {round(yaw + k * period, 9) for k in range(-12, 13) if abs(yaw + k * period) <= math.pi / 2 + 1e-9},
         key=abs,
