@@ -76,6 +76,14 @@ def test_augmentations_keep_shapes_and_ranges(small_dataset):
     assert not torch.equal(out[0], batch[0])
 
 
+def test_several_datasets_load_in_order_with_a_limit_each(small_dataset):
+    """Datasets given together are read in order, ``limit`` episodes of each."""
+    one = load_episodes(small_dataset, _depth())
+    both = load_episodes([small_dataset, small_dataset], _depth(), limit=2)
+    assert both.seeds == (*one.seeds[:2], *one.seeds[:2])
+    assert np.array_equal(both.rgb[2], one.rgb[0]) and np.array_equal(both.joints[3], one.joints[1])
+
+
 def _depth():
     from d2a_bench.config import DepthConfig
 

@@ -28,7 +28,7 @@ def run_train_policy(args: argparse.Namespace) -> int:
     check_checkpoint_target(args.out)  # as typed: "runs/" means a folder
     train = TrainConfig(**given(args, "steps", "ae_steps", "val_replays", "threads"))
     state = train_policy(
-        Path(args.data),
+        [Path(d) for d in args.data],
         Path(args.out),
         args.variant,
         Path(args.val) if args.val else None,
@@ -36,6 +36,7 @@ def run_train_policy(args: argparse.Namespace) -> int:
         PolicyConfig(variant=args.variant, wrist_from=args.wrist_from, tokens_from=args.tokens_from),
         autoencoder_from=Path(args.autoencoder_from) if args.autoencoder_from else None,
         device=args.device,
+        max_episodes=args.max_episodes,
     )
     from d2a_bench.distributed import launched_rank
 
@@ -122,7 +123,15 @@ def add_train_policy(sub: Subcommands) -> None:
 
     default = TrainConfig()
     p = sub.add_parser("train-policy", help="train the video-to-joints policy (resumes an unfinished --out)")
-    p.add_argument("--data", required=True, help="training dataset (d2a-bench generate)")
+    p.add_argument(
+        "--data",
+        required=True,
+        action="append",
+        help="training dataset (d2a-bench generate); repeat it to train on several (one frame size)",
+    )
+    p.add_argument(
+        "--max-episodes", type=positive_int, help="at most this many episodes of each --data (default all)"
+    )
     p.add_argument("--val", help="held-out dataset for validation figures")
     p.add_argument("--out", required=True, help="checkpoint file")
     p.add_argument("--variant", choices=("rgbd", "rgb"), default="rgbd")

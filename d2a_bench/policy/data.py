@@ -9,6 +9,7 @@ depth noise, blur and offset.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -53,18 +54,25 @@ def resized(
 
 
 def load_episodes(
-    root: Path, depth: DepthConfig, limit: int | None = None, size: int | None = None
+    root: Path | Sequence[Path], depth: DepthConfig, limit: int | None = None, size: int | None = None
 ) -> EpisodeArrays:
     """Decodes a dataset's successful episodes into arrays, resized to ``size`` when given (a
     320x320 dataset trains the 128x128 policy as its videos will be read).
+
+    Several datasets (of one frame count and size, e.g. two envs') are read in the order given,
+    ``limit`` episodes at most from each.
 
     The arrays are allocated once, from the first episode's shapes, and filled episode by
     episode: stacking per-episode arrays held twice the data at the peak, and the freed
     episodes stayed in the process (12.6 GB resident for 1500 episodes instead of ~6.5).
     """
-    folders = episode_folders(root)[:limit]
-    if not folders:
-        raise DatasetError(f"{root} holds no successful episodes to train on")
+    roots = [root] if isinstance(root, (str, Path)) else list(root)
+    folders = []
+    for one in roots:
+        mine = episode_folders(Path(one))[:limit]
+        if not mine:
+            raise DatasetError(f"{one} holds no successful episodes to train on")
+        folders += mine
     arrays: dict[str, NDArray] = {}
     seeds = []
     for k, folder in enumerate(folders):

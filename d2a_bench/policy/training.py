@@ -17,6 +17,7 @@ its slice, DDP averages the gradients, and rank 0 validates and writes.
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -102,7 +103,7 @@ def policy_loss(
 
 
 def train_policy(
-    data_dir: Path,
+    data_dir: Path | Sequence[Path],
     out: Path,
     variant: str = "rgbd",
     val_dir: Path | None = None,
@@ -111,11 +112,14 @@ def train_policy(
     autoencoder_from: Path | None = None,
     progress: bool = True,
     device: str = "auto",
+    max_episodes: int | None = None,
 ) -> dict[str, Any]:
     """Trains (or resumes training of) a policy checkpoint at ``out``; data-parallel under ``torchrun``.
 
     Args:
-        data_dir: A dataset from ``d2a-bench generate`` (training episodes).
+        data_dir: A dataset from ``d2a-bench generate`` (training episodes), or several (of one
+            frame count and size), read in that order.
+        max_episodes: At most this many episodes of each training dataset (default all).
         out: Checkpoint file; an unfinished one there is resumed, and a finished
             one is trained further when ``train.steps`` exceeds its steps.
         variant: ``rgbd`` or ``rgb``.
@@ -134,14 +138,27 @@ def train_policy(
     workers = distributed.start(device)
     try:
         return _train(
-            Path(data_dir), out, variant, val_dir, train, policy, autoencoder_from, progress, workers
+            _paths(data_dir),
+            out,
+            variant,
+            val_dir,
+            train,
+            policy,
+            autoencoder_from,
+            progress,
+            workers,
+            max_episodes,
         )
     finally:
         distributed.stop(workers)
 
 
+def _paths(data_dir: Path | Sequence[Path]) -> list[Path]:
+    return [Path(data_dir)] if isinstance(data_dir, (str, Path)) else [Path(d) for d in data_dir]
+
+
 def _train(
-    data_dir: Path,
+    data_dir: list[Path],
     out: Path,
     variant: str,
     val_dir: Path | None,
@@ -150,6 +167,7 @@ def _train(
     autoencoder_from: Path | None,
     progress: bool,
     workers: distributed.Workers,
+    max_episodes: int | None,
 ) -> dict[str, Any]:
     train = train or TrainConfig()
     # Uneven splits fail before any work.
@@ -162,7 +180,7 @@ def _train(
     rng = np.random.default_rng(train.seed)
     depth = DepthConfig(cfg.depth_near_m, cfg.depth_far_m)
     size = cfg.autoencoder.image_size
-    data = load_episodes(Path(data_dir), depth, size=size)
+    data = load_episodes(data_dir, depth, limit=max_episodes, size=size)
     val = load_episodes(Path(val_dir), depth, size=size) if val_dir else None
     # The temporal positions cover the dataset's videos, and whole videos are read in windows of
     # the clips it trains on (MultimodalPolicy.forward_windows).
