@@ -27,7 +27,7 @@ from d2a_bench.factors import (
 )
 from d2a_bench.yaml_section import Section, read_yaml
 
-SHAPES = ("cube", "can", "cup", "block", "hexprism", "bottle")
+SHAPES = ("cube", "can", "cup", "block", "hexprism", "bottle", "carton")
 """Object shapes the scene builder knows (see :mod:`d2a_bench.sim.objects`)."""
 
 MAX_DISTRACTORS = 4
@@ -184,6 +184,7 @@ _SHAPE_SIZE_KEYS = {
     "block": ("half_width_m", "half_length_m", "half_height_m"),
     "hexprism": ("apothem_m", "half_height_m"),
     "bottle": ("radius_m", "half_height_m"),
+    "carton": ("half_width_m", "half_height_m"),
 }
 
 

@@ -2,7 +2,7 @@
 # Every key is validated when d2a_bench registers the env (d2a_bench/config.py); the factors: docs/suites.md.
 id: D2A-PickPlace-Hard-v0
 description: >-
-  Pick a hexagonal prism or a bottle (shapes and colours no training env holds) among
+  Pick a hexagonal prism or a carton (shapes and colours no training env holds) among
   copies of it and place it on a support's top behind a wall, with a decoy on the
   target's camera ray and the camera moved a little each episode; 128x128 RGB-D.
 
@@ -44,7 +44,7 @@ scene:
   density_kg_m3: 400
   shapes:               # held out: no training env holds them (see held_out)
     hexprism: {apothem_m: [0.018, 0.024], half_height_m: [0.022, 0.030]}
-    bottle:   {radius_m: [0.020, 0.025], half_height_m: [0.040, 0.050]}
+    carton:   {half_width_m: [0.018, 0.022], half_height_m: [0.034, 0.042]}
   colours:              # held out too
     pink: [0.95, 0.45, 0.70]
     brown: [0.50, 0.30, 0.15]
@@ -93,6 +93,6 @@ success:
   max_other_displacement_m: 0.02
 
 held_out:             # refused at registration if the training env holds any of them
-  shapes: [hexprism, bottle]
+  shapes: [hexprism, carton]
   colours: [pink, brown, lime]
   training_env: D2A-PickPlace-Mix-v0

@@ -179,6 +179,30 @@ def bottle(radius_m: float, half_height_m: float) -> ShapeGeometry:
     )
 
 
+def carton(half_width_m: float, half_height_m: float) -> ShapeGeometry:
+    """A carton: a square box three quarters of its height and a cap of 0.45 its width on top.
+
+    Flat sides, unlike the bottle: the hand closes across two of them at the carton's
+    mid-height, below the shoulder. (A round body slips out of the fingers under the judge's
+    joint errors, docs/suites.md.)
+    """
+    w, h = half_width_m, half_height_m
+    cap = 0.45 * w
+    prims = (
+        Primitive(mujoco.mjtGeom.mjGEOM_BOX, (w, w, 0.75 * h), (0, 0, -0.25 * h), _IDENTITY),
+        Primitive(mujoco.mjtGeom.mjGEOM_BOX, (cap, cap, 0.25 * h), (0, 0, 0.75 * h), _IDENTITY),
+    )
+    return ShapeGeometry(
+        primitives=prims,
+        half_height_m=h,
+        footprint_radius_m=math.sqrt(2) * w,
+        grasp_width_m=2 * w,
+        volume_m3=8 * w * w * 0.75 * h + 8 * cap * cap * 0.25 * h,
+        inertia_per_kg=_box_inertia(w, w, h),
+        symmetry_deg=90.0,
+    )
+
+
 SHAPE_BUILDERS: dict[str, Callable[..., ShapeGeometry]] = {
     "cube": cube,
     "can": can,
@@ -186,6 +210,7 @@ SHAPE_BUILDERS: dict[str, Callable[..., ShapeGeometry]] = {
     "block": block,
     "hexprism": hexprism,
     "bottle": bottle,
+    "carton": carton,
 }
 """Shape name to builder; the builders' parameters follow the YAML's size keys."""
 
@@ -196,6 +221,7 @@ SHAPE_NOUNS = {
     "block": "block",
     "hexprism": "hexagonal prism",
     "bottle": "bottle",
+    "carton": "carton",
 }
 """How the prompt names each shape."""
 
