@@ -18,7 +18,7 @@ camera:
   height: 128
   # Per episode, uniform on each axis. Narrowed from {0.03, 0.02}: judges trained on the mix alone
   # replayed ground truth of the hard level at 25/40 with it, 36/40 at {0.01, 0.007}, 35/40 at none
-  # (docs/suites.md, 'The hard level's camera').
+  # (docs/suites.md, 'The hard level's camera and shapes').
   perturbation: {position_m: 0.01, lookat_m: 0.01}
 
 render:
@@ -42,7 +42,8 @@ scene:
   min_start_target_distance_m: 0.28
   yaw_range_deg: [-90, 90]
   density_kg_m3: 400
-  shapes:               # held out: no training env holds them (see held_out)
+  shapes:               # held out: no training env holds them (see held_out); a carton, not a bottle:
+                        # round bodies slip out of the fingers under the judges' errors (docs/suites.md)
     hexprism: {apothem_m: [0.018, 0.024], half_height_m: [0.022, 0.030]}
     carton:   {half_width_m: [0.018, 0.022], half_height_m: [0.034, 0.042]}
   colours:              # held out too

@@ -19,7 +19,7 @@ from d2a_bench.errors import ConfigError, SimulationError
 from d2a_bench.paths import envs_dir
 from d2a_bench.registration import register_envs, unavailable_envs
 from d2a_bench.sim.factor_layout import TOWARD_AWAY_MAX_IMAGE_PX, TOWARD_AWAY_MIN_DEPTH_M, sample_scene
-from d2a_bench.sim.objects import bottle, hexprism
+from d2a_bench.sim.objects import bottle, carton, hexprism
 
 HEIGHTS = yaml.safe_load((envs_dir() / "D2A-PickPlace-Heights-v0.yaml").read_text())
 OBSTACLE = yaml.safe_load((envs_dir() / "D2A-PickPlace-Obstacle-v0.yaml").read_text())
@@ -205,7 +205,8 @@ def test_a_mix_draws_each_of_its_envs():
 
 
 def test_the_held_out_shapes_are_built_right():
-    """The hexagonal prism's three boxes reach its six vertices; the bottle's neck sits on its body."""
+    """The hexagonal prism's three boxes reach its six vertices; the bottle's neck and the carton's
+    cap sit on their bodies, which stand on the shape's bottom."""
     prism = hexprism(0.02, 0.03)
     radius = 0.02 / math.cos(math.pi / 6)
     assert prism.footprint_radius_m == pytest.approx(radius)
@@ -214,6 +215,10 @@ def test_the_held_out_shapes_are_built_right():
     body, neck = bottle(0.02, 0.04).primitives
     assert body.pos[2] + body.size[1] == pytest.approx(neck.pos[2] - neck.size[1])
     assert body.pos[2] - body.size[1] == pytest.approx(-0.04)
+    body, cap = carton(0.02, 0.04).primitives
+    assert body.pos[2] + body.size[2] == pytest.approx(cap.pos[2] - cap.size[2])
+    assert body.pos[2] - body.size[2] == pytest.approx(-0.04) and cap.pos[2] + cap.size[2] == pytest.approx(0.04)
+    assert carton(0.02, 0.04).grasp_width_m == pytest.approx(2 * body.size[0])
 
 
 def test_v0_episodes_are_as_they_were_before_the_factors(make):
