@@ -217,7 +217,8 @@ def test_the_held_out_shapes_are_built_right():
     assert body.pos[2] - body.size[1] == pytest.approx(-0.04)
     body, cap = carton(0.02, 0.04).primitives
     assert body.pos[2] + body.size[2] == pytest.approx(cap.pos[2] - cap.size[2])
-    assert body.pos[2] - body.size[2] == pytest.approx(-0.04) and cap.pos[2] + cap.size[2] == pytest.approx(0.04)
+    assert body.pos[2] - body.size[2] == pytest.approx(-0.04)
+    assert cap.pos[2] + cap.size[2] == pytest.approx(0.04)
     assert carton(0.02, 0.04).grasp_width_m == pytest.approx(2 * body.size[0])
 
 
