@@ -138,7 +138,7 @@ def train_policy(
     workers = distributed.start(device)
     try:
         return _train(
-            _paths(data_dir),
+            data_dir,
             out,
             variant,
             val_dir,
@@ -153,12 +153,8 @@ def train_policy(
         distributed.stop(workers)
 
 
-def _paths(data_dir: Path | Sequence[Path]) -> list[Path]:
-    return [Path(data_dir)] if isinstance(data_dir, (str, Path)) else [Path(d) for d in data_dir]
-
-
 def _train(
-    data_dir: list[Path],
+    data_dir: Path | Sequence[Path],  # load_episodes takes one or several
     out: Path,
     variant: str,
     val_dir: Path | None,
