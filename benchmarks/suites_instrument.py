@@ -5,11 +5,14 @@ Reads ``RUNS/<suite>/<method>-<judge>.json`` (or ``.../results.json`` folders of
 
 1. the instrument: per suite, ground truth (``oracle``) and every control with each judge,
    success with its Wilson 95 % interval and the failure reasons;
-2. the generalisation gap: each method of ``--gap`` on every suite against its ``standard``
+2. ``standard``'s ground truth degraded (``oracle-<kind>-<judge>``, as ``evaluate --method oracle
+   --method-option degrade=<kind>`` scores it), each kind of ``--degrades`` with each judge;
+3. the generalisation gap: each method of ``--gap`` on every suite against its ``standard``
    run (different cases, so an unpaired comparison: the difference of rates with Newcombe's
    interval and Fisher's exact test).
 
     python benchmarks/suites_instrument.py RUNS [--judges rgbd rgb] [--gap ours first-frame]
+        [--degrades autoencoder blur noise hold]
 """
 
 from __future__ import annotations
@@ -81,6 +84,7 @@ def main() -> None:
     parser.add_argument("runs", type=Path)
     parser.add_argument("--judges", nargs="*", default=["rgbd", "rgb"])
     parser.add_argument("--gap", nargs="*", default=["ours", "first-frame"])
+    parser.add_argument("--degrades", nargs="*", default=["autoencoder", "blur", "noise", "hold"])
     args = parser.parse_args()
 
     print(
@@ -95,6 +99,14 @@ def main() -> None:
             if all(d is None for d in docs):
                 continue
             print(f"| `{suite}` | {method} | " + " | ".join(_cell(d) for d in docs) + " |")
+
+    if args.degrades:
+        judges = " | ".join(f"{j} judge" for j in args.judges)
+        print(f"\n| `standard`, ground truth degraded | {judges} |")
+        print("|---|" + "---|" * len(args.judges))
+        for kind in args.degrades:
+            docs = [_load(args.runs, "standard", f"oracle-{kind}-{j}") for j in args.judges]
+            print(f"| {kind} | " + " | ".join(_cell(d) for d in docs) + " |")
 
     gap_header = "against `standard`: difference (95 % CI); Fisher p"
     print(f"\n| method (judge) | suite | success (95 % CI) | {gap_header} |")
