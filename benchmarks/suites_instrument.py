@@ -7,7 +7,8 @@ Reads ``RUNS/<suite>/<method>-<judge>.json`` (or ``.../results.json`` folders of
    success with its Wilson 95 % interval and the failure reasons;
 2. ``standard``'s ground truth degraded (``oracle-<kind>-<judge>``, as ``evaluate --method oracle
    --method-option degrade=<kind>`` scores it), each kind of ``--degrades`` with each judge;
-3. the generalisation gap: each method of ``--gap`` on every suite against its ``standard``
+3. the judges' error per joint on those videos against the demonstration (``demo_joint_err_rad``);
+4. the generalisation gap: each method of ``--gap`` on every suite against its ``standard``
    run (different cases, so an unpaired comparison: the difference of rates with Newcombe's
    interval and Fisher's exact test).
 
@@ -79,6 +80,23 @@ def _newcombe(k1: int, n1: int, k2: int, n2: int) -> tuple[float, float]:
     return (d - math.sqrt((p1 - l1) ** 2 + (u2 - p2) ** 2), d + math.sqrt((u1 - p1) ** 2 + (p2 - l2) ** 2))
 
 
+def _joint_table(runs: Path, judges: list[str], kinds: list[str]) -> None:
+    """The mean error per joint [rad] of each judge on ``standard``'s ground truth, degraded or not."""
+    print("\n| judge | video | q1 | q2 | q3 | q4 | q5 | q6 | q7 (wrist) | q1-6 mean |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for judge in judges:
+        for kind in kinds:
+            doc = _load(runs, "standard", f"oracle-{judge}" if kind == "none" else f"oracle-{kind}-{judge}")
+            cases = (doc or {}).get("cases", [])
+            rows = [c["demo_joint_err_rad"] for c in cases if c.get("demo_joint_err_rad")]
+            if not rows:
+                continue
+            mean = [sum(r[j] for r in rows) / len(rows) for j in range(7)]
+            cells = " | ".join(f"{m:.4f}" for m in mean)
+            video = "ground truth" if kind == "none" else kind
+            print(f"| {judge} | {video} | {cells} | {sum(mean[:6]) / 6:.4f} |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", type=Path)
@@ -107,6 +125,7 @@ def main() -> None:
         for kind in args.degrades:
             docs = [_load(args.runs, "standard", f"oracle-{kind}-{j}") for j in args.judges]
             print(f"| {kind} | " + " | ".join(_cell(d) for d in docs) + " |")
+        _joint_table(args.runs, args.judges, ["none", *args.degrades])
 
     gap_header = "against `standard`: difference (95 % CI); Fisher p"
     print(f"\n| method (judge) | suite | success (95 % CI) | {gap_header} |")
