@@ -19,7 +19,8 @@ suites:
     seed: 1000000
     episodes: 10
     methods:
-      # Measured with the judges of issue 27: oracle 10/10 (the judges before it: 8/10), first-frame 0/10.
+      # Measured with the judges of issue 45, as with issue 27's: oracle 10/10 (the judges before
+      # issue 27: 8/10), first-frame 0/10, ours 8/10.
       oracle: {min_success: 0.9}        # upper bound: ground-truth video
       first-frame: {max_success: 0.1}   # lower bound: nothing moves
       # The shipped generator (full.pt, issue 28's recipe G, 1 pass). Measured: 8/10 (Wilson
@@ -35,13 +36,15 @@ suites:
     seed: 2000000
     episodes: 100
     methods:
-      # Measured with the judges of issue 27: oracle 100/100 with either judge (Wilson 95 % CI
-      # 96.3-100; the judges before it: 95/100 RGB-D, 44/100 RGB), first-frame 0/100, mismatched
-      # 0/100 (each case scored with another scene's ground-truth video).
+      # Measured with the judges of issue 45 (trained on the mix): oracle 100/100 with either judge
+      # (Wilson 95 % CI 96.3-100), first-frame 0/100, mismatched 0/100 (each case scored with
+      # another scene's ground-truth video), each with either judge. Issue 27's judges: the same;
+      # the judges before them: oracle 95/100 RGB-D, 44/100 RGB.
       oracle: {min_success: 0.97}
       first-frame: {max_success: 0.02}
       mismatched: {max_success: 0.02}
-      # The shipped generator (issue 28's recipe G, 1 pass): 90/100 (Wilson 82.6-94.5), trajectory
+      # The shipped generator (issue 28's recipe G, 1 pass): 92/100 with issue 45's RGB-D judge
+      # (Wilson 85.0-95.9); with issue 27's: 90/100 (Wilson 82.6-94.5), trajectory
       # L1 2.74 px, tracker found 0.916, depth PSNR 26.9 dB (bfloat16, AMD EPYC with AVX-512 BF16;
       # float32: the same 90 cases, 2.81 px, 0.913, 26.9 dB). The previous release (8 passes):
       # 91/100, 8.75 px, found 0.42. The floors sit below the interval; the trajectory ceiling and
@@ -55,7 +58,10 @@ suites:
   # The suites that tell the paper's claims apart (docs/suites.md), one env each, 100 cases, seeds
   # disjoint from each other's and from every training seed. Every entry names its method, or is
   # NAME: {method: M, policy: rgb} to check M with the RGB judge. The bounds are the instrument's:
-  # ground truth replays with either judge, every control fails with either judge.
+  # ground truth replays with either judge, every control fails with either judge. Measured with
+  # issue 45's judges (benchmarks/results/suites.md): ground truth RGB-D / RGB 100/99 (heights),
+  # 100/100 (lookalikes), 100/100 (obstacle), 99/98 (hard); every control 0/100 with either judge
+  # but obstacle's mismatched: 2/100 with the RGB-D judge, 1/100 with the RGB one.
   heights:                        # 3-D over 2-D: supports of several heights, decoys on the target's ray
     env: D2A-PickPlace-Heights-v0
     seed: 3000000
@@ -110,7 +116,8 @@ suites:
       other-object-rgb: {method: other-object, policy: rgb, max_success: 0.02}
 
   # smoke-hard (a group, below): a few cases of each new env, checked by .ci/run. Four cases
-  # are noisy, so a bound lets one of them go the other way.
+  # are noisy, so a bound lets one of them go the other way. Measured with issue 45's judges:
+  # oracle 4/4 on each, every control 0/4.
   smoke-heights:
     env: D2A-PickPlace-Heights-v0
     seed: 1100000

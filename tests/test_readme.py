@@ -76,4 +76,5 @@ def test_ci_runs_every_test_and_the_smoke_check():
     lines = [line.strip() for line in ci.splitlines() if line.strip() and not line.startswith("#")]
     order = [lines.index(step) for step in ("make test", "make test-slow")]
     assert order[0] < order[1] and any("check --suite smoke " in line for line in lines[order[1] :])
+    assert any("check --suite smoke-hard " in line for line in lines[order[1] :])
     assert "-m slow" in (REPO / "Makefile").read_text()
