@@ -80,20 +80,24 @@ def _newcombe(k1: int, n1: int, k2: int, n2: int) -> tuple[float, float]:
     return (d - math.sqrt((p1 - l1) ** 2 + (u2 - p2) ** 2), d + math.sqrt((u1 - p1) ** 2 + (p2 - l2) ** 2))
 
 
-def _joint_table(runs: Path, judges: list[str], kinds: list[str]) -> None:
+def _standard_oracle(runs: Path, kind: str | None, judge: str) -> dict[str, Any] | None:
+    """``standard``'s ground-truth run with ``judge``, degraded by ``kind`` (None: as recorded)."""
+    return _load(runs, "standard", f"oracle-{judge}" if kind is None else f"oracle-{kind}-{judge}")
+
+
+def _joint_table(runs: Path, judges: list[str], kinds: list[str | None]) -> None:
     """The mean error per joint [rad] of each judge on ``standard``'s ground truth, degraded or not."""
     print("\n| judge | video | q1 | q2 | q3 | q4 | q5 | q6 | q7 (wrist) | q1-6 mean |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for judge in judges:
         for kind in kinds:
-            doc = _load(runs, "standard", f"oracle-{judge}" if kind == "none" else f"oracle-{kind}-{judge}")
-            cases = (doc or {}).get("cases", [])
+            cases = (_standard_oracle(runs, kind, judge) or {}).get("cases", [])
             rows = [c["demo_joint_err_rad"] for c in cases if c.get("demo_joint_err_rad")]
             if not rows:
                 continue
             mean = [sum(r[j] for r in rows) / len(rows) for j in range(7)]
             cells = " | ".join(f"{m:.4f}" for m in mean)
-            video = "ground truth" if kind == "none" else kind
+            video = kind or "ground truth"
             print(f"| {judge} | {video} | {cells} | {sum(mean[:6]) / 6:.4f} |")
 
 
@@ -123,9 +127,9 @@ def main() -> None:
         print(f"\n| `standard`, ground truth degraded | {judges} |")
         print("|---|" + "---|" * len(args.judges))
         for kind in args.degrades:
-            docs = [_load(args.runs, "standard", f"oracle-{kind}-{j}") for j in args.judges]
+            docs = [_standard_oracle(args.runs, kind, j) for j in args.judges]
             print(f"| {kind} | " + " | ".join(_cell(d) for d in docs) + " |")
-        _joint_table(args.runs, args.judges, ["none", *args.degrades])
+    _joint_table(args.runs, args.judges, [None, *args.degrades])
 
     gap_header = "against `standard`: difference (95 % CI); Fisher p"
     print(f"\n| method (judge) | suite | success (95 % CI) | {gap_header} |")
