@@ -108,6 +108,8 @@ def main() -> None:
     parser.add_argument("--gap", nargs="*", default=["ours", "first-frame"])
     parser.add_argument("--degrades", nargs="*", default=["autoencoder", "blur", "noise", "hold"])
     args = parser.parse_args()
+    if not any(args.runs.glob("*/*.json")) and not any(args.runs.glob("*/*/results.json")):
+        parser.error(f"{args.runs} holds no <suite>/<method>-<judge> results (d2a-bench evaluate --out)")
 
     print(
         "| suite | video | "
