@@ -60,7 +60,7 @@ suites:
   # NAME: {method: M, policy: rgb} to check M with the RGB judge. The bounds are the instrument's:
   # ground truth replays with either judge, every control fails with either judge. Measured with
   # issue 45's judges (benchmarks/results/suites.md): ground truth RGB-D / RGB 100/99 (heights),
-  # 100/100 (lookalikes), 100/100 (obstacle), 99/98 (hard); every control 0/100 with either judge
+  # 100/100 (lookalikes), 100/100 (obstacle), 99/99 (hard); every control 0/100 with either judge
   # but obstacle's mismatched: 2/100 with the RGB-D judge, 1/100 with the RGB one.
   heights:                        # 3-D over 2-D: supports of several heights, decoys on the target's ray
     env: D2A-PickPlace-Heights-v0

@@ -37,7 +37,9 @@ physics:
 
 scene:
   table: {half_size_m: [0.55, 0.55], centre_m: [0.45, 0.0]}
-  object_region: {x_m: [0.34, 0.66], y_m: [-0.28, 0.28]}
+  # The object starts no nearer the base's side than 26 cm: neither judge reads the arm reaching 28 cm
+  # to the side beside the base well enough to grasp there (docs/suites.md, 'The hard level's region').
+  object_region: {x_m: [0.34, 0.66], y_m: [-0.26, 0.28]}
   target_region: {x_m: [0.34, 0.66], y_m: [-0.28, 0.28]}
   min_start_target_distance_m: 0.28
   yaw_range_deg: [-90, 90]

@@ -141,7 +141,9 @@ class PickPlaceEnv(MujocoEnv):
       (a wall to clear), ``D2A-PickPlace-Hard-v0`` (all of them, a moved camera, held-out shapes
       and colours) and ``D2A-PickPlace-Mix-v0`` (the training mix of the first three and
       ``D2A-PickPlace-v0``): d2a-bench 0.2. Adding them left every ``-v0`` episode as it was
-      (the same draws, the same physics and frames).
+      (the same draws, the same physics and frames). Before that release the hard level's camera
+      move was narrowed, its bottle became a carton and its object's start region lost the strip
+      beside the base (docs/suites.md), each measured.
     """
 
     # gymnasium reads render modes from the class before constructing it.
