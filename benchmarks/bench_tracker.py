@@ -1,63 +1,101 @@
-"""The evaluator's pixel-only tracker against the true object path, on ground-truth renders.
+"""The evaluator's pixel-only trackers against the true object path, on ground-truth renders.
 
-The tracker sees only the video and the first-frame mask; its output is
-compared with the episode's ground-truth trajectory (the object's mask centre
-in every frame, as the simulator knows it). Seeds are the standard suite's.
+Each tracker sees only the video (written to H.264 and read back, as the evaluator sees every
+video) and the first-frame mask; its output is compared with the episode's ground-truth
+trajectory (the object's mask centre in every frame, as the simulator knows it), on the frames
+where the object is visible (its mask not empty). Cases are each suite's in benchmarks.yaml.
 
-    python benchmarks/bench_tracker.py [--episodes 100] [--seed 2000000] [--env D2A-PickPlace-v0]
+    python benchmarks/bench_tracker.py [--suites standard heights lookalikes obstacle hard]
+        [--cases 100] [--workers 2]
+
+For each suite and tracker: the mean L1 error [px] over every frame (what ``traj_l1_px``
+averages, hidden frames interpolated), the per-frame L1 error on visible frames (median, 95th
+percentile), the share of visible frames where the tracker says it sees the object, the share of
+hidden frames where it says it does (it should not), and the time a 49-frame video takes.
 """
 
 from __future__ import annotations
 
 import argparse
+import multiprocessing as mp
 import time
+from typing import Any
 
 import numpy as np
 
+TRACKERS = ("colour", "identity")
+SUITES = ("standard", "heights", "lookalikes", "obstacle", "hard")
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--seed", type=int, default=2_000_000)
-    parser.add_argument("--env", default="D2A-PickPlace-v0")
-    args = parser.parse_args()
+
+def _score(args: tuple[str, int]) -> dict[str, Any]:
+    import tempfile
+    from pathlib import Path
 
     import d2a_bench
     from d2a_bench.experts import PickPlaceExpert
-    from d2a_bench.metrics.scores import trajectory_l1_px
+    from d2a_bench.metrics.identity_tracker import track_identity
     from d2a_bench.metrics.tracker import track_object
     from d2a_bench.rollout import record_episode
     from d2a_bench.video import read_mp4, write_mp4
 
-    env = d2a_bench.make_env(args.env)
-    expert = PickPlaceExpert(env)
-    per_episode, per_frame, found, seconds = [], [], [], []
-    import tempfile
-    from pathlib import Path
-
+    env_id, seed = args
+    env = _ENVS.get(env_id) or _ENVS.setdefault(env_id, d2a_bench.make_env(env_id))
+    ep = record_episode(env, seed, PickPlaceExpert(env))
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "v.mp4"
-        for seed in range(args.seed, args.seed + args.episodes):
-            ep = record_episode(env, seed, expert)
-            write_mp4(path, ep.rgb, ep.fps)  # as the evaluator sees every video
-            video = read_mp4(path)
-            start = time.perf_counter()
-            track = track_object(video, ep.mask[0])
-            seconds.append(time.perf_counter() - start)
-            per_episode.append(trajectory_l1_px(ep.trajectory, track.points))
-            per_frame.extend(np.abs(track.points - ep.trajectory[:, :2]).sum(axis=1))
-            found.append(track.found.mean())
-    width = env.unwrapped.config.camera.width
-    e, f = np.array(per_episode), np.array(per_frame)
-    print(f"tracker vs true object path, {args.env}, {args.episodes} seeds from {args.seed} (H.264 video)\n")
-    print("| figure | value |\n|---|---|")
-    print(f"| mean L1 [px] | {e.mean():.3f} |")
-    print(f"| mean L1 / width | {e.mean() / width:.5f} |")
-    print(f"| median episode L1 [px] | {np.median(e):.3f} |")
-    print(f"| p95 frame L1 [px] | {np.quantile(f, 0.95):.2f} |")
-    print(f"| worst episode L1 [px] | {e.max():.2f} (seed {args.seed + int(e.argmax())}) |")
-    print(f"| frames where the object was found | {100 * np.mean(found):.1f} % |")
-    print(f"| time per 49-frame video | {1000 * np.median(seconds):.0f} ms |")
+        write_mp4(path, ep.rgb, ep.fps)
+        video = read_mp4(path)
+    out: dict[str, Any] = {"visible": ep.trajectory_visible}
+    for name, track in (("colour", track_object), ("identity", track_identity)):
+        start = time.perf_counter()
+        result = track(video, ep.mask[0])
+        out[name] = {
+            "seconds": time.perf_counter() - start,
+            "err": np.abs(result.points - ep.trajectory[:, :2]).sum(axis=1),
+            "found": result.found,
+        }
+    return out
+
+
+_ENVS: dict[str, Any] = {}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--suites", nargs="+", default=["standard", "heights", "lookalikes", "obstacle", "hard"]
+    )
+    parser.add_argument("--cases", type=int, default=100)
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args()
+    from d2a_bench.suites import get_suite
+
+    print(
+        "trackers vs the true object path, ground-truth video (H.264), "
+        f"the first {args.cases} cases of each suite\n"
+    )
+    print(
+        "| suite | tracker | mean L1, every frame [px] | median frame L1 [px] | p95 frame L1 [px] | "
+        "found (visible frames) | found (hidden frames) | ms a video |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
+    for name in args.suites:
+        suite = get_suite(name)
+        jobs = [(suite.env_id, suite.seed + i) for i in range(min(args.cases, suite.episodes))]
+        with mp.get_context("spawn").Pool(args.workers) as pool:
+            results = pool.map(_score, jobs)
+        visible = np.concatenate([r["visible"] for r in results])
+        for tracker in TRACKERS:
+            every = np.concatenate([r[tracker]["err"] for r in results])
+            err = every[visible]
+            found = np.concatenate([r[tracker]["found"] for r in results])
+            hidden = found[~visible].mean() if (~visible).any() else float("nan")
+            ms = 1000 * np.median([r[tracker]["seconds"] for r in results])
+            print(
+                f"| `{name}` | {tracker} | {every.mean():.2f} | {np.median(err):.2f} | "
+                f"{np.quantile(err, 0.95):.2f} | "
+                f"{found[visible].mean():.3f} | {hidden:.3f} | {ms:.0f} |"
+            )
 
 
 if __name__ == "__main__":

@@ -47,7 +47,7 @@ class Track:
     """(N,) whether the object was seen in that frame."""
 
 
-def _chroma_bins(rgb: NDArray[np.uint8]) -> NDArray[np.int64]:
+def chroma_bins(rgb: NDArray[np.uint8]) -> NDArray[np.int64]:
     """Per pixel, a bin of (r, g) chromaticity; brightness is left out, so the
     object keeps its bin in the fingers' shade. Pixels too dark for their
     chromaticity to mean anything get the extra bin ``_BINS**2``."""
@@ -58,7 +58,7 @@ def _chroma_bins(rgb: NDArray[np.uint8]) -> NDArray[np.int64]:
     return np.where(s < _DARK, _BINS * _BINS, r * _BINS + g)
 
 
-def _interior(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
+def interior(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
     """The mask eroded by one pixel (its edge pixels blend with the background), if anything is left."""
     inner = mask.copy()
     inner[1:] &= mask[:-1]
@@ -68,16 +68,16 @@ def _interior(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
     return inner if inner.sum() >= 4 else mask
 
 
-def _saturation(rgb: NDArray[np.uint8]) -> NDArray[np.float64]:
+def saturation(rgb: NDArray[np.uint8]) -> NDArray[np.float64]:
     x = rgb.astype(np.float64)
     hi = x.max(axis=-1)
     return (hi - x.min(axis=-1)) / np.maximum(hi, 1.0)
 
 
-def _colour_ratio(first: NDArray[np.uint8], mask: NDArray[np.bool_]) -> NDArray[np.float64]:
-    bins = _chroma_bins(first)
+def colour_ratio(first: NDArray[np.uint8], mask: NDArray[np.bool_]) -> NDArray[np.float64]:
+    bins = chroma_bins(first)
     n = _BINS * _BINS + 1
-    obj = np.bincount(bins[_interior(mask)], minlength=n).astype(np.float64)
+    obj = np.bincount(bins[interior(mask)], minlength=n).astype(np.float64)
     rest = np.bincount(bins[~mask], minlength=n).astype(np.float64)
     # Spread each histogram a little so near-identical colours share evidence.
     obj, rest = _smooth_bins(obj), _smooth_bins(rest)
@@ -129,10 +129,10 @@ def track_object(
     if first_mask.shape != video.shape[1:3] or not first_mask.any():
         raise InvalidArgumentError("the first-frame mask must match the video's size and not be empty")
     n, h, w = video.shape[:3]
-    ratio = _colour_ratio(video[0], first_mask)
+    ratio = colour_ratio(video[0], first_mask)
     # Plain-coloured objects are saturated and the arm is not: a pixel must be
     # at least half as saturated as the object's typical pixel.
-    min_sat = 0.5 * float(np.median(_saturation(video[0])[_interior(first_mask)]))
+    min_sat = 0.5 * float(np.median(saturation(video[0])[interior(first_mask)]))
     radius = max(4, round(cfg.search_radius_frac * w))
     start = mask_centre(first_mask)
     assert start is not None
@@ -151,7 +151,7 @@ def track_object(
         x0, x1 = max(0, int(px) - r), min(w, int(px) + r + 1)
         y0, y1 = max(0, int(py) - r), min(h, int(py) + r + 1)
         patch = video[t, y0:y1, x0:x1]
-        window = (ratio[_chroma_bins(patch)] >= cfg.min_ratio) & (_saturation(patch) >= min_sat)
+        window = (ratio[chroma_bins(patch)] >= cfg.min_ratio) & (saturation(patch) >= min_sat)
         best: tuple[float, float, int] | None = None
         best_d = np.inf
         for region in _components(window):

@@ -65,7 +65,10 @@ def estimated_depth(namespace: dict, image_path: Path) -> np.ndarray:
     import cv2
 
     args = namespace["args"]
-    image = cv2.cvtColor(cv2.imread(str(image_path)), cv2.COLOR_BGR2RGB)
+    bgr = cv2.imread(str(image_path))
+    if bgr is None:
+        raise SystemExit(f"{image_path}: not an image OpenCV can read")
+    image = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
     depth = namespace["depth_anything"].infer_image(image, args.input_size)
     depth = ((depth - depth.min()) / (depth.max() - depth.min()) * 255.0).astype(np.uint8)
     with np.errstate(divide="ignore"):
