@@ -10,7 +10,8 @@ where the object is visible (its mask not empty). Cases are each suite's in benc
 
 For each suite and tracker: the mean L1 error [px] over every frame (what ``traj_l1_px``
 averages, hidden frames interpolated), the per-frame L1 error on visible frames (median, 95th
-percentile), the share of visible frames where the tracker says it sees the object, the share of
+percentile), the share of visible frames where the tracker says it sees the object (and of the
+frames where at least 30 % of its first-frame pixels show), the share of
 hidden frames where it says it does (it should not), and the time a 49-frame video takes.
 """
 
@@ -45,7 +46,8 @@ def _score(args: tuple[str, int]) -> dict[str, Any]:
         path = Path(tmp) / "v.mp4"
         write_mp4(path, ep.rgb, ep.fps)
         video = read_mp4(path)
-    out: dict[str, Any] = {"visible": ep.trajectory_visible}
+    area = ep.mask.reshape(len(ep.mask), -1).sum(axis=1)
+    out: dict[str, Any] = {"visible": ep.trajectory_visible, "clear": area >= 0.3 * area[0]}
     for name, track in (("colour", track_object), ("identity", track_identity)):
         start = time.perf_counter()
         result = track(video, ep.mask[0])
@@ -76,15 +78,16 @@ def main() -> None:
     )
     print(
         "| suite | tracker | mean L1, every frame [px] | median frame L1 [px] | p95 frame L1 [px] | "
-        "found (visible frames) | found (hidden frames) | ms a video |"
+        "found (visible frames) | found (30 % visible) | found (hidden frames) | ms a video |"
     )
-    print("|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     for name in args.suites:
         suite = get_suite(name)
         jobs = [(suite.env_id, suite.seed + i) for i in range(min(args.cases, suite.episodes))]
         with mp.get_context("spawn").Pool(args.workers) as pool:
             results = pool.map(_score, jobs)
         visible = np.concatenate([r["visible"] for r in results])
+        clear = np.concatenate([r["clear"] for r in results])
         for tracker in TRACKERS:
             every = np.concatenate([r[tracker]["err"] for r in results])
             err = every[visible]
@@ -94,7 +97,7 @@ def main() -> None:
             print(
                 f"| `{name}` | {tracker} | {every.mean():.2f} | {np.median(err):.2f} | "
                 f"{np.quantile(err, 0.95):.2f} | "
-                f"{found[visible].mean():.3f} | {hidden:.3f} | {ms:.0f} |"
+                f"{found[visible].mean():.3f} | {found[clear].mean():.3f} | {hidden:.3f} | {ms:.0f} |"
             )
 
 
