@@ -24,8 +24,9 @@ from typing import Any
 
 import numpy as np
 
-TRACKERS = ("colour", "identity")
 SUITES = ("standard", "heights", "lookalikes", "obstacle", "hard")
+_ENVS: dict[str, Any] = {}
+"""One env per id and worker process, made on its first case."""
 
 
 def _score(args: tuple[str, int]) -> dict[str, Any]:
@@ -34,13 +35,13 @@ def _score(args: tuple[str, int]) -> dict[str, Any]:
 
     import d2a_bench
     from d2a_bench.experts import PickPlaceExpert
-    from d2a_bench.metrics.identity_tracker import track_identity
-    from d2a_bench.metrics.tracker import track_object
     from d2a_bench.rollout import record_episode
     from d2a_bench.video import read_mp4, write_mp4
 
     env_id, seed = args
-    env = _ENVS.get(env_id) or _ENVS.setdefault(env_id, d2a_bench.make_env(env_id))
+    if env_id not in _ENVS:
+        _ENVS[env_id] = d2a_bench.make_env(env_id)
+    env = _ENVS[env_id]
     ep = record_episode(env, seed, PickPlaceExpert(env))
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "v.mp4"
@@ -48,7 +49,7 @@ def _score(args: tuple[str, int]) -> dict[str, Any]:
         video = read_mp4(path)
     area = ep.mask.reshape(len(ep.mask), -1).sum(axis=1)
     out: dict[str, Any] = {"visible": ep.trajectory_visible, "clear": area >= 0.3 * area[0]}
-    for name, track in (("colour", track_object), ("identity", track_identity)):
+    for name, track in _trackers().items():
         start = time.perf_counter()
         result = track(video, ep.mask[0])
         out[name] = {
@@ -59,7 +60,12 @@ def _score(args: tuple[str, int]) -> dict[str, Any]:
     return out
 
 
-_ENVS: dict[str, Any] = {}
+def _trackers() -> dict[str, Any]:
+    """The trackers compared, by the name the table gives them."""
+    from d2a_bench.metrics.identity_tracker import track_identity
+    from d2a_bench.metrics.tracker import track_object
+
+    return {"colour": track_object, "identity": track_identity}
 
 
 def main() -> None:
@@ -70,7 +76,15 @@ def main() -> None:
     parser.add_argument("--cases", type=int, default=100)
     parser.add_argument("--workers", type=int, default=2)
     args = parser.parse_args()
+    from d2a_bench.errors import D2AError
     from d2a_bench.suites import get_suite
+
+    if args.cases < 1 or args.workers < 1:
+        parser.error(f"--cases and --workers must be >= 1, got {args.cases} and {args.workers}")
+    try:
+        suites = [get_suite(name) for name in args.suites]
+    except D2AError as err:
+        parser.error(str(err))
 
     print(
         "trackers vs the true object path, ground-truth video (H.264), "
@@ -81,14 +95,13 @@ def main() -> None:
         "found (visible frames) | found (30 % visible) | found (hidden frames) | ms a video |"
     )
     print("|---|---|---|---|---|---|---|---|---|")
-    for name in args.suites:
-        suite = get_suite(name)
+    for name, suite in zip(args.suites, suites, strict=True):
         jobs = [(suite.env_id, suite.seed + i) for i in range(min(args.cases, suite.episodes))]
         with mp.get_context("spawn").Pool(args.workers) as pool:
             results = pool.map(_score, jobs)
         visible = np.concatenate([r["visible"] for r in results])
         clear = np.concatenate([r["clear"] for r in results])
-        for tracker in TRACKERS:
+        for tracker in _trackers():
             every = np.concatenate([r[tracker]["err"] for r in results])
             err = every[visible]
             found = np.concatenate([r[tracker]["found"] for r in results])

@@ -3,13 +3,16 @@
 :mod:`d2a_bench.metrics.tracker` follows the region of the object's colour nearest its last
 position, so on the look-alikes suite it cannot tell the object from an identical copy beside
 it. This one follows every region of the object's colour present in the first frame (the
-object, seeded from its mask, and each look-alike), moves each with the video's optical flow
-(OpenCV's Farneback dense flow, the median over the region), and gives each track the pixels of
-the object's colour inside its own moved region: where two regions touch, a pixel goes to the
-nearer track. A track that finds too few of its pixels is not found in that frame (hidden by
-the fingers or a wall, or a generator that lost it); its region keeps moving with the flow, and
-the object's track takes up again only a region that no look-alike's track explains, near where
-it was predicted. Colour says what the object looks like, motion says which copy it is.
+object, seeded from its mask, and each look-alike). Each frame it moves each track's region by
+the best of three guesses (still, OpenCV's Farneback optical flow over the region, the last
+velocity: the one landing on most pixels of the object's colour), and gives each track the
+pixels of that colour inside its own moved region; where two regions touch, a pixel goes to the
+track whose region holds it, else to the nearer one. A track that finds too few of its pixels is
+not found in that frame (hidden by the fingers or a wall, or a generator that lost it): the
+object's region then moves on with the flow around it (it is most likely carried), a
+look-alike's stays where it was, and the object's track takes up again only a region that no
+look-alike's track explains, near where it was predicted. Colour says what the object looks
+like, motion says which copy it is.
 
 No learned weights: the colour model is the colour tracker's (chromaticity histograms of the
 first-frame mask against the rest of the frame).
@@ -23,8 +26,14 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
-from d2a_bench.errors import InvalidArgumentError
-from d2a_bench.metrics.tracker import chroma_bins, colour_ratio, interior, saturation
+from d2a_bench.metrics.tracker import (
+    checked_video_and_mask,
+    chroma_bins,
+    colour_ratio,
+    interior,
+    saturation,
+)
+from d2a_bench.trajectory import mask_centre
 
 
 @dataclass(frozen=True)
@@ -72,8 +81,8 @@ def _dilated(mask: NDArray[np.bool_], r: int) -> NDArray[np.bool_]:
 
 
 def _centre(mask: NDArray[np.bool_]) -> tuple[float, float]:
-    rows, cols = np.nonzero(mask)
-    return float(cols.mean() + 0.5), float(rows.mean() + 0.5)
+    """The mask's centre, NaN for an empty one (a region moved out of the frame)."""
+    return mask_centre(mask) or (np.nan, np.nan)
 
 
 def _coloured(
@@ -87,14 +96,7 @@ def track_identity(
 ) -> IdentityTrack:
     """The object's centre in every frame of ``video`` (N, H, W, 3), from its first-frame mask."""
     cfg = config or IdentityTrackerConfig()
-    video = np.asarray(video)
-    if video.ndim != 4 or video.shape[-1] != 3 or video.dtype != np.uint8:
-        raise InvalidArgumentError(
-            f"the tracker takes (N, H, W, 3) uint8 video, got {video.shape} {video.dtype}"
-        )
-    first_mask = np.asarray(first_mask, bool)
-    if first_mask.shape != video.shape[1:3] or not first_mask.any():
-        raise InvalidArgumentError("the first-frame mask must match the video's size and not be empty")
+    video, first_mask = checked_video_and_mask(video, first_mask)
     n = video.shape[0]
     ratio = colour_ratio(video[0], first_mask)
     min_sat = 0.5 * float(np.median(saturation(video[0])[interior(first_mask)]))
@@ -149,7 +151,7 @@ def track_identity(
                 dx, dy = np.median(flow[_dilated(m, 3)], axis=0)
                 best = _shifted(m, float(dx), float(dy))
             predicted.append(best)
-            centres.append(_centre(best) if best.any() else (np.nan, np.nan))
+            centres.append(_centre(best))
             cores.append(coloured & _dilated(best, cfg.slack_px))
         # A pixel claimed by two tracks goes to the one whose predicted centre is nearer ...
         claims = np.stack(cores)
@@ -174,14 +176,17 @@ def track_identity(
             need = max(cfg.min_pixels, cfg.min_fraction * sizes[j])
             if region.sum() < need and j == 0:
                 region = _reacquire(coloured & ~explained, centres[0], sizes[0], lost[0], cfg)
-            if region.sum() >= need:
+            area = float(region.sum())
+            if area >= need:
                 # A partly hidden region keeps the whole moved shape as the track's region, so the
-                # hidden part's pixels are still its own when they come back into view.
-                masks[j] = region if region.sum() >= 0.7 * sizes[j] else predicted[j] | region
+                # hidden part's pixels are still its own when they come back into view; only a
+                # whole one updates the size it is expected to have.
+                whole = area >= 0.7 * sizes[j]
+                masks[j] = region if whole else predicted[j] | region
                 points[j, t] = _centre(region)
                 found[j, t] = True
-                if region.sum() >= 0.7 * sizes[j]:
-                    sizes[j] = 0.8 * sizes[j] + 0.2 * float(region.sum())
+                if whole:
+                    sizes[j] = 0.8 * sizes[j] + 0.2 * area
                 lost[j] = 0
             else:
                 # The object, when hidden, is usually carried: its region moves on with the flow.

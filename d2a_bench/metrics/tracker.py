@@ -116,18 +116,31 @@ def _components(mask: NDArray[np.bool_]) -> list[NDArray[np.int64]]:
     return regions
 
 
-def track_object(
-    video: NDArray[np.uint8], first_mask: NDArray[np.bool_], config: TrackerConfig | None = None
-) -> Track:
-    """The object's centre in every frame of ``video`` (N, H, W, 3), starting from ``first_mask``."""
-    cfg = config or TrackerConfig()
+def checked_video_and_mask(
+    video: NDArray[np.uint8], first_mask: NDArray[np.bool_]
+) -> tuple[NDArray[np.uint8], NDArray[np.bool_]]:
+    """A tracker's inputs as arrays: (N, H, W, 3) uint8 video and a non-empty (H, W) boolean mask.
+
+    Raises:
+        InvalidArgumentError: for any other shape or type, or an empty mask.
+    """
     video = np.asarray(video)
     if video.ndim != 4 or video.shape[-1] != 3 or video.dtype != np.uint8:
         raise InvalidArgumentError(
             f"the tracker takes (N, H, W, 3) uint8 video, got {video.shape} {video.dtype}"
         )
+    first_mask = np.asarray(first_mask, bool)
     if first_mask.shape != video.shape[1:3] or not first_mask.any():
         raise InvalidArgumentError("the first-frame mask must match the video's size and not be empty")
+    return video, first_mask
+
+
+def track_object(
+    video: NDArray[np.uint8], first_mask: NDArray[np.bool_], config: TrackerConfig | None = None
+) -> Track:
+    """The object's centre in every frame of ``video`` (N, H, W, 3), starting from ``first_mask``."""
+    cfg = config or TrackerConfig()
+    video, first_mask = checked_video_and_mask(video, first_mask)
     n, h, w = video.shape[:3]
     ratio = colour_ratio(video[0], first_mask)
     # Plain-coloured objects are saturated and the arm is not: a pixel must be
