@@ -277,6 +277,39 @@ def test_a_training_set_can_be_the_datasets_first_episodes(small_dataset):
         GeneratorTrainConfig(max_episodes=-1)
 
 
+def test_a_training_batch_renders_the_object_features_of_its_window(small_dataset):
+    """The training set keeps ``full``'s object features sparse (a patch and its places), and a
+    batch renders its window's frames: the dense features at those frames, through float16."""
+    from d2a_bench.generator.unet.training_unet import latent_set, training_batch
+
+    cfg = small_config()
+    pipe = _pipe("full")
+    data = load_videos(small_dataset, cfg)
+    lat = latent_set(data, pipe, progress=False, set_stats=True)
+    assert lat.cond["objects"] is None and lat.tracks is not None and len(lat.tracks) == len(data)
+    drawn = training_batch(lat, cfg, 3, torch.Generator().manual_seed(4))
+    objects = drawn.cond["objects"]
+    assert objects is not None and objects.shape[:3] == (3, 8, cfg.unet.train_window)
+    for k, frames in enumerate(drawn.frames):
+        # The episode is the one whose latents the batch took.
+        matches = [e for e in range(len(data)) if torch.equal(drawn.x0[k], lat.videos[e][:, :, frames - 1])]
+        assert len(matches) == 1
+        dense = case_conditions(data.cases[matches[0]], cfg, pipe.objects).object_features
+        assert dense is not None
+        want = torch.from_numpy(dense[:, frames.numpy() - 1]).half().float()
+        assert torch.equal(objects[k], want)
+        assert objects[k].abs().sum() > 0
+    plain = latent_set(data, _pipe("trajectory-3d"), progress=False, set_stats=True)
+    assert plain.tracks is None
+    assert training_batch(plain, small_config("trajectory-3d"), 2, torch.Generator()).cond["objects"] is None
+
+
+def _pipe(variant: str) -> Draw2ActPipeline:
+    cfg = small_config(variant)
+    text = Draw2ActPipeline.text_encoder(cfg)
+    return Draw2ActPipeline(cfg, FrameAutoencoder(cfg.autoencoder), build_denoiser(cfg, text.dim), text)
+
+
 def test_subpixel_decoder_makes_frames_of_the_same_size_and_old_configs_read_as_upsample():
     """The pixel-shuffle decoder inverts the same encoder at the same size with fewer weights at
     full resolution; a config saved before the option reads back as the upsampling decoder."""

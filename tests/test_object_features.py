@@ -10,6 +10,7 @@ from d2a_bench.conditioning.object_features import (
     PatchProjectionEncoder,
     get_encoder,
     mask_bbox,
+    object_track,
     propagate_features,
 )
 from d2a_bench.errors import D2AError, InvalidArgumentError
@@ -54,6 +55,19 @@ def test_temporal_interpolation_blends_neighbouring_frames():
     few = propagate_features(frame, mask, traj, enc, (16, 16), 25)  # instants 0, 2, 4, ... of 49
     np.testing.assert_allclose(few[:, 1], full[:, 2], atol=1e-6)
     np.testing.assert_allclose(few[:, -1], full[:, -1], atol=1e-6)
+
+
+def test_a_sparse_track_renders_any_time_steps_as_the_dense_map():
+    """``object_track`` keeps a patch and its places; rendering chosen steps gives the dense map's
+    floats at those steps, in a few kilobytes instead of megabytes."""
+    frame, mask, traj = _scene()
+    enc = PatchProjectionEncoder(dim=16)
+    dense = propagate_features(frame, mask, traj, enc, (32, 32), 48)
+    track = object_track(frame, mask, traj, enc, (32, 32), 48)
+    assert track.steps == 48 and track.patch.shape == (16, 4, 4)
+    np.testing.assert_array_equal(track.dense(), dense)
+    np.testing.assert_array_equal(track.dense([7, 3, 40]), dense[:, [7, 3, 40]])
+    assert track.patch.nbytes + track.places.nbytes < dense.nbytes / 500
 
 
 def test_offline_encoder_is_deterministic():

@@ -21,6 +21,8 @@ Encoders (``get_encoder(name)``):
 from __future__ import annotations
 
 import os
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
@@ -170,6 +172,71 @@ def _paste(
         canvas[:, ya:yb, xa:xb] += weight * patch[:, ya - y0 : yb - y0, xa - x0 : xb - x0]
 
 
+@dataclass(frozen=True, eq=False)
+class ObjectTrack:
+    """``y_dino`` kept sparse: the object's feature patch and where it is pasted at each time step.
+
+    The dense map is (C, n, h, w) and zero away from the object; a trainer that holds thousands of
+    cases keeps this instead (a patch of a few cells and 2n positions, about 10^4 times smaller)
+    and renders only the time steps a batch needs. :meth:`dense` gives exactly the floats
+    :func:`propagate_features` returns.
+    """
+
+    patch: NDArray[np.float32]
+    """(C, ph, pw) the encoder's features of the object's first-frame box, on the latent grid."""
+    places: NDArray[np.float64]
+    """(n, 2, 3) per time step, its two neighbouring trajectory points as (cx, cy, weight) in
+    latent cells (linear interpolation in time; a weight of 0 pastes nothing)."""
+    latent_size: tuple[int, int]
+    """(w, h) of the latent grid."""
+
+    @property
+    def steps(self) -> int:
+        """n, the time steps."""
+        return len(self.places)
+
+    def dense(self, steps: Sequence[int] | NDArray[np.integer] | None = None) -> NDArray[np.float32]:
+        """(C, len(steps), h, w) the map at ``steps`` (all n when None)."""
+        chosen = range(self.steps) if steps is None else [int(t) for t in steps]
+        lw, lh = self.latent_size
+        out = np.zeros((self.patch.shape[0], len(chosen), lh, lw), np.float32)
+        for k, t in enumerate(chosen):
+            for cx, cy, weight in self.places[t]:
+                if weight > 0:  # Python floats: a float32 product, as the dense map always had
+                    _paste(out[:, k], self.patch, float(cx), float(cy), float(weight))
+        return out
+
+
+def object_track(
+    first_rgb: NDArray[np.uint8],
+    mask: NDArray[np.bool_],
+    traj: NDArray[np.floating],
+    encoder: ObjectEncoder,
+    latent_size: tuple[int, int],
+    latent_frames: int,
+) -> ObjectTrack:
+    """``y_dino`` as an :class:`ObjectTrack` (arguments as :func:`propagate_features`)."""
+    h_img, w_img = first_rgb.shape[:2]
+    if mask.shape != (h_img, w_img):
+        raise InvalidArgumentError(f"mask shape {mask.shape} differs from the frame's {(h_img, w_img)}")
+    q = check_trajectory(traj, size=(w_img, h_img))
+    if latent_frames < 1 or min(latent_size) < 1:
+        raise InvalidArgumentError("latent size and frame count must be positive")
+    x0, y0, x1, y1 = mask_bbox(mask)
+    feats = encoder.encode(np.ascontiguousarray(first_rgb[y0:y1, x0:x1]))
+    lw, lh = latent_size
+    sx, sy = lw / w_img, lh / h_img
+    patch = _resize(feats, max(1, round((x1 - x0) * sx)), max(1, round((y1 - y0) * sy)))
+    places = np.zeros((latent_frames, 2, 3))
+    for t, time in enumerate(np.linspace(0.0, len(q) - 1, latent_frames)):
+        a = int(np.floor(time))
+        b = min(a + 1, len(q) - 1)
+        alpha = float(time - a)
+        for j, (frame, weight) in enumerate(((a, 1.0 - alpha), (b, alpha))):
+            places[t, j] = (q[frame, 0] * sx, q[frame, 1] * sy, weight)
+    return ObjectTrack(patch, places, (lw, lh))
+
+
 def propagate_features(
     first_rgb: NDArray[np.uint8],
     mask: NDArray[np.bool_],
@@ -191,24 +258,4 @@ def propagate_features(
     Returns:
         (C, n, h, w) float32, zero away from the object.
     """
-    h_img, w_img = first_rgb.shape[:2]
-    if mask.shape != (h_img, w_img):
-        raise InvalidArgumentError(f"mask shape {mask.shape} differs from the frame's {(h_img, w_img)}")
-    q = check_trajectory(traj, size=(w_img, h_img))
-    if latent_frames < 1 or min(latent_size) < 1:
-        raise InvalidArgumentError("latent size and frame count must be positive")
-    x0, y0, x1, y1 = mask_bbox(mask)
-    feats = encoder.encode(np.ascontiguousarray(first_rgb[y0:y1, x0:x1]))
-    lw, lh = latent_size
-    sx, sy = lw / w_img, lh / h_img
-    patch = _resize(feats, max(1, round((x1 - x0) * sx)), max(1, round((y1 - y0) * sy)))
-    out = np.zeros((feats.shape[0], latent_frames, lh, lw), np.float32)
-    times = np.linspace(0.0, len(q) - 1, latent_frames)
-    for t, time in enumerate(times):
-        a = int(np.floor(time))
-        b = min(a + 1, len(q) - 1)
-        alpha = float(time - a)
-        for frame, weight in ((a, 1.0 - alpha), (b, alpha)):
-            if weight > 0:
-                _paste(out[:, t], patch, q[frame, 0] * sx, q[frame, 1] * sy, weight)
-    return out
+    return object_track(first_rgb, mask, traj, encoder, latent_size, latent_frames).dense()

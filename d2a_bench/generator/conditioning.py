@@ -15,7 +15,7 @@ from d2a_bench.conditioning.motion_maps import (
     mask_sigma,
     point_heat_maps,
 )
-from d2a_bench.conditioning.object_features import ObjectEncoder, get_encoder, propagate_features
+from d2a_bench.conditioning.object_features import ObjectEncoder, ObjectTrack, get_encoder, object_track
 from d2a_bench.generator.configuration_generator import GeneratorConfig
 
 
@@ -26,9 +26,9 @@ class Conditions:
     reference: NDArray[np.uint8]
     """(H, W, 3) reference image (the variant's: first frame, point, 2-D or 3-D trajectory image)."""
     prompt: str
-    object_features: NDArray[np.float32] | None
-    """(C, n, h, w): the object's features along the trajectory, one time step per generated frame
-    (U-Net) or latent frame (CogVideoX), on the latent grid; None for variants without them."""
+    object_track: ObjectTrack | None
+    """The object's features along the trajectory, one time step per generated frame (U-Net) or
+    latent frame (CogVideoX), on the latent grid, kept sparse; None for variants without them."""
     first_rgb: NDArray[np.uint8]
     """(H, W, 3) the case's first frame, the base the denoiser's output is added to."""
     first_depth: NDArray[np.float32]
@@ -39,6 +39,11 @@ class Conditions:
     mask_cells: NDArray[np.float32] | None = None
     """(g, g) the share of each latent cell the object covers (``entity``: where its features
     are pooled)."""
+
+    @property
+    def object_features(self) -> NDArray[np.float32] | None:
+        """(C, n, h, w) the dense ``y_dino`` of :attr:`object_track` (rendered on each access)."""
+        return None if self.object_track is None else self.object_track.dense()
 
 
 def object_encoder(config: GeneratorConfig) -> ObjectEncoder:
@@ -51,13 +56,13 @@ def case_conditions(case: Case, config: GeneratorConfig, encoder: ObjectEncoder 
     """The conditions of ``case`` for the variant of ``config``."""
     spec = config.spec
     prompt = spec.prompt(case)
-    features = None
+    track = None
     if spec.object_features:
         size = config.object_grid
         # The U-Net generates frames 1 .. N-1, so its features cover those frames only; CogVideoX's
         # latent frames start with frame 0's (latent k ends at frame 4k: the k-th of 0, 4, 8 ...).
         traj = case.trajectory[config.first_object_frame :]
-        features = propagate_features(
+        track = object_track(
             case.first_rgb,
             case.mask,
             traj,
@@ -81,6 +86,4 @@ def case_conditions(case: Case, config: GeneratorConfig, encoder: ObjectEncoder 
             # frame in the same terms.
             rel = relative_depth(case.first_depth_m, case.depth)
             control = depth_point_maps(case.trajectory, case.mask, rel, grid)
-    return Conditions(
-        spec.reference_image(case), prompt, features, case.first_rgb, first_depth, control, cells
-    )
+    return Conditions(spec.reference_image(case), prompt, track, case.first_rgb, first_depth, control, cells)

@@ -117,8 +117,12 @@ class Draw2ActPipeline:
         mean, std = self._stats(modality)
         return (z - mean) / std
 
-    def condition_tensors(self, conditions: list[Conditions]) -> dict[str, torch.Tensor | None]:
-        """The denoiser's conditioning inputs for a batch of cases (normalised reference latent etc.)."""
+    def condition_tensors(
+        self, conditions: list[Conditions], dense_objects: bool = True
+    ) -> dict[str, torch.Tensor | None]:
+        """The denoiser's conditioning inputs for a batch of cases (normalised reference latent etc.);
+        ``dense_objects=False`` leaves ``objects`` None (a trainer renders them per batch from the
+        conditions' ``object_track``)."""
         model = self.model
         refs = torch.cat([image_tensor(c.reference) for c in conditions])
         firsts = [torch.cat([image_tensor(c.first_rgb) for c in conditions])]
@@ -134,7 +138,7 @@ class Draw2ActPipeline:
         base = torch.stack([self._normalised(f, k) for k, f in enumerate(zf)], 1)
         prompts = [self.text.encode(c.prompt) for c in conditions]
         objects = None
-        if self.config.spec.object_features:
+        if self.config.spec.object_features and dense_objects:
             objects = torch.from_numpy(np.stack([c.object_features for c in conditions]))  # type: ignore[misc]
         return {
             "reference": self._normalised(z, 0),  # the reference image is an RGB frame

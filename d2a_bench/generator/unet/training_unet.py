@@ -32,6 +32,7 @@ from d2a_bench import distributed
 from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.autoencoder.training_autoencoder import AutoencoderSchedule, train_autoencoder
 from d2a_bench.checkpoint_io import save_checkpoint
+from d2a_bench.conditioning.object_features import ObjectTrack
 from d2a_bench.errors import InvalidArgumentError
 from d2a_bench.generator.checkpoint import (
     GENERATOR_SCHEMA,
@@ -61,11 +62,16 @@ class LatentSet:
     videos: torch.Tensor
     """(E, M, C, T, h, w) normalised latents of frames 1 .. N-1 (M = RGB[, depth])."""
     cond: dict[str, torch.Tensor | None]
-    """Reference latents, prompt features and object features (``Draw2ActPipeline.condition_tensors``)."""
+    """Reference latents, prompt features and control maps (``Draw2ActPipeline.condition_tensors``);
+    ``objects`` is None here: :func:`training_batch` renders it from :attr:`tracks`."""
     objects: torch.Tensor
     """(E, T, h, w) bool: latent cells the manipulated object covers in frames 1 .. N-1."""
     grasp: torch.Tensor
     """(E,) the frame the gripper closes at (``VideoSet.grasp``)."""
+    tracks: list[ObjectTrack] | None = None
+    """Per episode its object features along the trajectory, kept sparse (None for variants
+    without them). Dense, ``full``'s are 64 channels x 48 frames x 32 x 32 cells an episode,
+    12.6 GB in float16 for 2000 episodes; sparse, a few megabytes."""
 
 
 def object_cells(mask: np.ndarray, latent_size: int) -> torch.Tensor:
@@ -113,15 +119,16 @@ def latent_set(data: VideoSet, pipe: Draw2ActPipeline, progress: bool, set_stats
     m = model.modalities
     mean = model.latent_mean[:m].cpu()[None, :, :, None, None, None]
     std = model.latent_std[:m].cpu()[None, :, :, None, None, None]
-    # In chunks, the object features in float16: a float32 copy of all of them (64 channels a
-    # generated frame) would not fit in memory for a few hundred episodes; each chunk is written
-    # into tensors allocated once (concatenating the chunks would hold them twice: 3 GB more for
-    # 2000 episodes).
+    # In chunks, the control maps in float16, each chunk written into tensors allocated once
+    # (concatenating the chunks would hold them twice); the object features stay sparse.
     n = len(data.cases)
     cond: dict[str, torch.Tensor | None] = {}
+    tracks: list[ObjectTrack] | None = [] if pipe.config.spec.object_features else None
     for start in range(0, n, 32):
         conditions = [case_conditions(c, pipe.config, pipe.objects) for c in data.cases[start : start + 32]]
-        chunk = pipe.condition_tensors(conditions)
+        if tracks is not None:
+            tracks.extend(c.object_track for c in conditions)  # type: ignore[misc]
+        chunk = pipe.condition_tensors(conditions, dense_objects=False)
         for key, value in chunk.items():
             if value is not None and key in ("objects", "control"):
                 value = value.half()
@@ -130,7 +137,7 @@ def latent_set(data: VideoSet, pipe: Draw2ActPipeline, progress: bool, set_stats
             if value is not None:
                 cond[key][start : start + len(value)] = value  # type: ignore[index]
     objects = object_cells(data.mask[:, 1:], pipe.config.autoencoder.latent_size)
-    return LatentSet(raw.sub_(mean).div_(std), cond, objects, torch.from_numpy(data.grasp))
+    return LatentSet(raw.sub_(mean).div_(std), cond, objects, torch.from_numpy(data.grasp), tracks)
 
 
 @dataclass(frozen=True, eq=False)
@@ -163,10 +170,14 @@ def training_batch(lat: LatentSet, cfg: GeneratorConfig, batch: int, gen: torch.
     videos = lat.videos[idx]
     x0 = torch.stack([videos[k][:, :, offsets[k]] for k in range(batch)])
     cond = {k: None if v is None else v[idx] for k, v in lat.cond.items()}
-    for key in ("objects", "control"):  # (B, channels, N - 1, h, w): one step a frame
-        per_frame = cond[key]
-        if per_frame is not None:
-            cond[key] = torch.stack([per_frame[k][:, offsets[k]] for k in range(batch)]).float()
+    control = cond["control"]  # (B, channels, N - 1, h, w): one step a frame
+    if control is not None:
+        cond["control"] = torch.stack([control[k][:, offsets[k]] for k in range(batch)]).float()
+    if lat.tracks is not None:
+        # Through float16, as the dense features were stored before they were kept sparse: the
+        # same floats, so a run resumed across that change trains on the same inputs.
+        windows = [lat.tracks[i].dense(offsets[k].numpy()) for k, i in enumerate(idx.tolist())]
+        cond["objects"] = torch.from_numpy(np.stack(windows)).half().float()
     where = torch.stack([lat.objects[i][offsets[k]] for k, i in enumerate(idx.tolist())])
     return TrainingBatch(x0, offsets + 1, cond, where, lat.grasp[idx])
 
