@@ -370,10 +370,11 @@ def test_first_frame_variants_see_no_coordinates(case):
             assert cond.control is None
 
 
-@pytest.mark.parametrize("variant", ["draganything-sim", "tora-sim-rgbd"])
-def test_a_seed_baselines_scheme_trains_and_samples(small_dataset, trained, case, tmp_path, variant):
-    """A re-implemented baseline's conditioning runs the whole path: its control maps go through
-    training windows and sampling, and its video has the modalities it generates."""
+@pytest.mark.parametrize("variant", ["draganything-sim", "tora-sim-rgbd", "full-displacement"])
+def test_a_control_maps_scheme_trains_and_samples(small_dataset, trained, case, tmp_path, variant):
+    """A scheme with control maps (a re-implemented baseline's, or ``full``'s with displacement
+    maps added) runs the whole path: its control maps (and object features) go through training
+    windows and sampling, and its video has the modalities it generates."""
     out = tmp_path / "baseline.pt"
     train = GeneratorTrainConfig(steps=1, batch=2, checkpoint_every=1)
     ae = trained[0].with_name("gen.autoencoder.pt")
@@ -382,8 +383,10 @@ def test_a_seed_baselines_scheme_trains_and_samples(small_dataset, trained, case
     cond = pipe.condition_tensors([case_conditions(case, pipe.config)])
     channels = 1 + 4 if variant.startswith("draganything") else 2  # entity: heat map + 4 latent channels
     assert cond["control"] is not None and cond["control"].shape[1] == channels
+    assert (cond["objects"] is not None) == variant.startswith("full")
     video = pipe.generate(case)
-    assert video.rgb.shape[0] == case.n_frames and (video.depth_m is not None) == variant.endswith("-rgbd")
+    assert video.rgb.shape[0] == case.n_frames
+    assert (video.depth_m is not None) == (variant.endswith("-rgbd") or variant.startswith("full"))
 
 
 def test_pipeline_makes_a_video_of_the_case(case):

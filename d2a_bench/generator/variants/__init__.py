@@ -20,6 +20,7 @@ from d2a_bench.generator.variants import (
     first_frame,
     first_frame_depth,
     full,
+    full_displacement,
     levitor_sim,
     motionctrl_sim,
     point,
@@ -38,11 +39,14 @@ def with_depth(variant: Variant) -> Variant:
 _ABLATIONS = (first_frame, first_frame_depth, point, trajectory_2d, trajectory_3d, full)
 _BASELINES = tuple(m.VARIANT for m in (tora_sim, motionctrl_sim, draganything_sim, levitor_sim))
 
+_BEYOND = (full_displacement.VARIANT,)
+
 VARIANTS: dict[str, Variant] = {
-    v.name: v for v in (*(m.VARIANT for m in _ABLATIONS), *_BASELINES, *map(with_depth, _BASELINES))
+    v.name: v for v in (*(m.VARIANT for m in _ABLATIONS), *_BASELINES, *map(with_depth, _BASELINES), *_BEYOND)
 }
 """The registry: the paper's ablations weakest first (its tables' order; ``full`` is Draw2Act),
-then the seed baselines' schemes, RGB and ``-rgbd``."""
+then the seed baselines' schemes, RGB and ``-rgbd``, then the schemes beyond the paper
+(``full-displacement``: ``full`` with the displacement maps)."""
 
 
 def get_variant(name: str) -> Variant:
