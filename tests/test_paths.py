@@ -21,6 +21,9 @@ from d2a_bench.metrics.figures import (
 from d2a_bench.metrics.identity_tracker import IdentityTrack
 from d2a_bench.metrics.object_path import (
     VIDEO_TRAJECTORY_KEYS,
+    demo_hidden,
+    found_after_hidden,
+    found_while_hidden,
     replay_path_figures,
     video_path_figures,
     wrong_object_moved,
@@ -178,6 +181,26 @@ def test_wrong_object_moved_when_the_object_stays_and_a_copy_leaves_its_place():
     # A copy whose track drifts a little and whose place holds has not moved.
     drift = still + 15 + np.linspace(0, 5, n)[:, None]
     assert wrong_object_moved(_track(still, everywhere, [drift], [everywhere], held=np.ones((2, n)))) is False
+
+
+def test_hidden_frames_are_the_demonstrations_and_the_object_must_come_back_after_them():
+    """A demonstration hides the object where it shows under half of frame 0's pixels; the
+    figures read the video's tracker over those frames and over the frames after them where the
+    demonstration shows it again."""
+    mask = np.zeros((8, 10, 10), bool)
+    mask[:, 2:6, 2:6] = True  # 16 pixels
+    mask[3:5, 2:6, 2:5] = False  # frames 3, 4: 4 pixels, hidden
+    mask[5, 2:6, 2:4] = False  # frame 5: 8 pixels, exactly half: not hidden
+    assert demo_hidden(mask).tolist() == [False, False, False, True, True, False, False, False]
+    found = np.array([True, True, True, False, True, True, False, True])
+    assert found_while_hidden(found, mask) == 0.5
+    assert found_after_hidden(found, mask) == 2 / 3  # frames 5, 6, 7
+    assert found_after_hidden(found[:6], mask) == 1.0  # a shorter video: its frames only (5)
+    always = np.ones((8, 10, 10), bool)
+    assert found_while_hidden(found, always) is None and found_after_hidden(found, always) is None
+    ends_hidden = mask.copy()
+    ends_hidden[3:, 2:6, 2:5] = False
+    assert found_after_hidden(found, ends_hidden) is None  # never shown again
 
 
 def test_every_figure_is_named_once_and_headed_both_ways():

@@ -88,6 +88,14 @@ class Figure:
         return "n/a" if value is None else format(value, self.fmt)
 
 
+def _hidden_figure(inputs: FigureInputs, after: bool) -> float | None:
+    """``tracker_found_hidden`` / ``_after_hidden`` (imported here: the metrics sit above the registry)."""
+    from d2a_bench.metrics.object_path import found_after_hidden, found_while_hidden
+
+    compute = found_after_hidden if after else found_while_hidden
+    return compute(inputs.track.found, inputs.episode.mask)
+
+
 _VIDEO: Section = "video"
 _TRAJ: Section = "trajectory"
 _REPLAY: Section = "replay"
@@ -183,6 +191,31 @@ FIGURES: tuple[Figure, ...] = (
         "trajectory figures average over those, or fill the gaps between them).",
         paper="d2a",
         page=True,
+    ),
+    Figure(
+        "tracker_found_hidden",
+        "Tracked while hidden",
+        r"Tracked, hidden",
+        ".2f",
+        None,
+        _TRAJ,
+        "The share of the frames in which the demonstration hides the object (shows under half of "
+        "its frame-0 pixels: behind the obstacle's wall, under the fingers) that the identity "
+        "tracker sees it in the video; read against ground truth's (a video that draws the object "
+        "through the wall scores higher); None when the demonstration never hides it.",
+        compute=lambda inputs: _hidden_figure(inputs, after=False),
+    ),
+    Figure(
+        "tracker_found_after_hidden",
+        "Tracked after hiding",
+        r"Tracked after hiding",
+        ".2f",
+        "higher",
+        _TRAJ,
+        "The share of the frames after the demonstration first hides the object, where it shows "
+        "it again, that the identity tracker sees it in the video: whether the object comes back "
+        "from behind the wall; None when the demonstration never hides it.",
+        compute=lambda inputs: _hidden_figure(inputs, after=True),
     ),
     Figure(
         "traj_hsd_px",

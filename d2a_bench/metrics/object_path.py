@@ -156,3 +156,39 @@ def wrong_object_moved(
         if moved > moved_px and moved > own and apart > moved_px:
             return True
     return False
+
+
+HIDDEN_SHARE = 0.5
+"""A demonstration frame hides the object when it shows under this share of frame 0's object
+pixels (behind the obstacle's wall, under the fingers)."""
+
+
+def demo_hidden(mask: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """(N,) the demonstration frames that hide the object (:data:`HIDDEN_SHARE`), from its (N, H, W)
+    object masks; frame 0 never does."""
+    counts = mask.reshape(len(mask), -1).sum(axis=1)
+    return counts < HIDDEN_SHARE * max(int(counts[0]), 1)
+
+
+def found_while_hidden(found: NDArray[np.bool_], mask: NDArray[np.bool_]) -> float | None:
+    """The share of the demonstration's hiding frames in which the tracker saw the object in the
+    video (None when the demonstration never hides it). Neither high nor low is better: a video
+    that hides the object where the demonstration does scores low, one that draws it through the
+    wall high; read it against ground truth's."""
+    n = min(len(found), len(mask))
+    hidden = demo_hidden(mask[:n])
+    return float(found[:n][hidden].mean()) if hidden.any() else None
+
+
+def found_after_hidden(found: NDArray[np.bool_], mask: NDArray[np.bool_]) -> float | None:
+    """The share of the frames after the demonstration first hides the object, where it shows it
+    again, in which the tracker saw the object in the video: whether the object comes back from
+    behind the wall (None when the demonstration never hides it or never shows it again)."""
+    n = min(len(found), len(mask))
+    hidden = demo_hidden(mask[:n])
+    if not hidden.any():
+        return None
+    after = np.zeros(n, bool)
+    after[int(np.argmax(hidden)) :] = True
+    back = after & ~hidden
+    return float(found[:n][back].mean()) if back.any() else None
