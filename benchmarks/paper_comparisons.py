@@ -117,9 +117,12 @@ def paper_columns(names: tuple[str, ...], rows: dict[str, dict[str, Any]]) -> st
     return "\n".join(lines) + "\n"
 
 
-def validation_curves(results: Path, names: tuple[str, ...]) -> dict[str, list[dict[str, Any]]]:
+def validation_curves(
+    results: Path, names: tuple[str, ...], shipped_full: bool = True
+) -> dict[str, list[dict[str, Any]]]:
     """Each row's validation entries (those with ``val_success``), in step order: from
-    ``<name>.log.json`` in ``results``, and ``full``'s from the shipped checkpoint's log."""
+    ``<name>.log.json`` in ``results``, and ``full``'s, where it has none there, from the shipped
+    checkpoint's log (unless ``shipped_full`` is False)."""
     import json
 
     curves = {}
@@ -127,7 +130,7 @@ def validation_curves(results: Path, names: tuple[str, ...]) -> dict[str, list[d
         path = results / f"{name}.log.json"
         if path.is_file():
             log = json.loads(path.read_text())
-        elif name == "full":
+        elif name == "full" and shipped_full:
             from d2a_bench.generator.checkpoint import read_checkpoint, resolve_generator
 
             log = read_checkpoint(resolve_generator("full"))["state"]["log"]
@@ -137,8 +140,9 @@ def validation_curves(results: Path, names: tuple[str, ...]) -> dict[str, list[d
     return curves
 
 
-def plot_curves(curves: dict[str, list[dict[str, Any]]], out: Path) -> None:
-    """Validation success (left) and trajectory error (right) against the denoiser's step."""
+def plot_curves(curves: dict[str, list[dict[str, Any]]], out: Path, cases: int = 24) -> None:
+    """Validation success (left) and trajectory error (right) against the denoiser's step, over
+    ``cases`` held-out cases."""
     from matplotlib.ticker import FormatStrFormatter
 
     sys.path.insert(0, str(Path(__file__).parent))
@@ -153,7 +157,9 @@ def plot_curves(curves: dict[str, list[dict[str, Any]]], out: Path) -> None:
         style["linestyle"] = "-" if i < 10 else "--"
         ax_s.plot(steps, [100 * e["val_success"] for e in entries], **style)
         ax_t.plot(steps, [e["val_traj_l1_px"] for e in entries], **style)
-    ax_s.set(xlabel="denoiser step", ylabel="validation replays succeeding [%] (24 cases)", ylim=(0, 102))
+    ax_s.set(
+        xlabel="denoiser step", ylabel=f"validation replays succeeding [%] ({cases} cases)", ylim=(0, 102)
+    )
     ax_t.set(xlabel="denoiser step", ylabel="validation trajectory L1 [px]", yscale="log")
     for axis in (ax_t.yaxis.set_major_formatter, ax_t.yaxis.set_minor_formatter):
         axis(FormatStrFormatter("%g"))

@@ -61,7 +61,7 @@ def _mean(values: list[Any]) -> float | None:
     return sum(kept) / len(kept) if kept else None
 
 
-def _layout_kinds(env_id: str, seeds: list[int]) -> dict[int, str]:
+def layout_kinds(env_id: str, seeds: list[int]) -> dict[int, str]:
     """Each case's layout kind, from the env's layout of its seed (a reset, no episode)."""
     import d2a_bench
 
@@ -88,7 +88,7 @@ def _by_kind(found: list[tuple[str, str, dict[str, Any]]]) -> None:
     for suite, method, doc in rows:
         cases = [c for c in doc["cases"] if not c.get("error")]
         if suite not in kinds_of:
-            kinds_of[suite] = _layout_kinds(doc["env_id"], [c["seed"] for c in cases])
+            kinds_of[suite] = layout_kinds(doc["env_id"], [c["seed"] for c in cases])
         kinds = kinds_of[suite]
         for kind in sorted({kinds[c["seed"]] for c in cases}):
             group = [c for c in cases if kinds[c["seed"]] == kind]

@@ -1,0 +1,393 @@
+"""The paper's claims, each on the suite that tests it (issue 47; ``paper_comparisons.py``'s
+successor for the rows trained on the mix): each suite's table, the per-claim verdicts, a figure
+of success by row and suite, the learning curves.
+
+Every row is a conditioning scheme on the same tiny U-Net, trained alike on
+``D2A-PickPlace-Mix-v0`` (``benchmarks/mix_rows.py``; the rows' cards say how), and scored on the
+same 100 cases of each suite. The verdicts are paired: on each case, what one row (or group of
+rows) did against another, with the exact two-sided sign test on the cases where they differ and
+Wilson intervals on each rate. Nothing here is tuned toward either outcome; a row or suite not
+measured yet is named and left out.
+
+    python benchmarks/suite_comparisons.py [--results benchmarks/results/mix_rows] \\
+        [--out benchmarks/results/mix_rows/tables] [--figure docs/suite_comparisons.png] \\
+        [--curves docs/suite_comparisons_curves.png]
+
+The controls (ground truth replayed, the first frame held) come from issue 46's runs in
+``benchmarks/results/paths/<suite>/``: the instrument each verdict is read against.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import sys
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+from mix_rows import ROWS, SUITES
+
+DEPTH_ROWS = ("full", "trajectory-3d", "levitor-sim")
+"""The schemes given the path's depth (heights' 3-D claim)."""
+FLAT_ROWS = ("trajectory-2d", "tora-sim", "motionctrl-sim", "draganything-sim")
+"""The schemes given a 2-D path only."""
+FEATURE_ROWS = ("full", "draganything-sim")
+"""The schemes given the object's appearance (look-alikes' claim)."""
+PLAIN_ROWS = ("trajectory-3d", "tora-sim")
+"""Their counterparts without it."""
+TABLE3 = ("full", "trajectory-3d", "trajectory-2d", "point")
+"""Table 3's ordering, strongest first (the first-frame rows are the controls here)."""
+BASELINES = ("tora-sim", "motionctrl-sim", "draganything-sim", "levitor-sim")
+"""Table 1's re-implemented seed baselines (RGB only, the RGB judge: the paper's protocol)."""
+
+Flag = Callable[[dict[str, Any]], bool | None]
+"""A per-case yes / no read from a case record (None: the case cannot say)."""
+
+
+def success(case: dict[str, Any]) -> bool | None:
+    return bool(case["success"])
+
+
+def wrong_support(case: dict[str, Any]) -> bool | None:
+    return case.get("reason") == "placed on the wrong support"
+
+
+def collided(case: dict[str, Any]) -> bool | None:
+    # Collisions are tested first of the failures (replay.FAILURES), so a collided replay says so.
+    return case.get("reason") == "collided"
+
+
+def moved_other_replay(case: dict[str, Any]) -> bool | None:
+    value = case.get("replay_moved_other_object")
+    return None if value is None else bool(value)
+
+
+def wrong_object_video(case: dict[str, Any]) -> bool | None:
+    value = case.get("wrong_object_moved_video")
+    return None if value is None else bool(value)
+
+
+def load_rows(results: Path) -> dict[str, dict[str, dict[str, Any]]]:
+    """suite -> row -> ``results.json`` of every kept row (``<results>/<suite>/<row>.json``)."""
+    from d2a_bench.evaluation.report import load_results
+
+    found: dict[str, dict[str, dict[str, Any]]] = {}
+    for suite in SUITES:
+        for name in ROWS:
+            path = results / suite / f"{name}.json"
+            if path.is_file():
+                found.setdefault(suite, {})[name] = load_results(path)
+    return found
+
+
+def load_controls(paths: Path) -> dict[str, dict[str, dict[str, Any]]]:
+    """suite -> control -> ``results.json`` of issue 46's oracle and first-frame runs."""
+    from d2a_bench.evaluation.report import load_results
+
+    out: dict[str, dict[str, dict[str, Any]]] = {}
+    for suite in SUITES:
+        for control in ("oracle", "first-frame"):
+            path = paths / suite / f"{control}.json"
+            if path.is_file():
+                out.setdefault(suite, {})[control] = load_results(path)
+    return out
+
+
+def flags(doc: dict[str, Any], flag: Flag, seeds: set[int] | None = None) -> dict[int, bool]:
+    """seed -> the flag, over the cases that can say (within ``seeds`` when given)."""
+    out = {}
+    for case in doc["cases"]:
+        if seeds is not None and case["seed"] not in seeds:
+            continue
+        value = flag(case)
+        if value is not None:
+            out[case["seed"]] = value
+    return out
+
+
+def rate(values: Iterable[bool]) -> str:
+    """``k/n = r % (low-high)``, the Wilson 95 % interval."""
+    from d2a_bench.metrics.scores import wilson_interval
+
+    got = list(values)
+    if not got:
+        return "n/a"
+    k, n = sum(got), len(got)
+    low, high = wilson_interval(k, n)
+    return f"{k}/{n} = {100 * k / n:.0f} % ({100 * low:.0f}-{100 * high:.0f})"
+
+
+def group_test(
+    docs: dict[str, dict[str, Any]],
+    first: tuple[str, ...],
+    second: tuple[str, ...],
+    flag: Flag,
+    seeds: set[int] | None = None,
+) -> str:
+    """The two groups' rates and a paired test over cases: on each case every row of both groups
+    says, the group's mean; the sign test counts the cases where the first group's mean is higher
+    against those where it is lower. Rows not measured are named and left out."""
+    from d2a_bench.evaluation.report import sign_test_p
+
+    a = [n for n in first if n in docs]
+    b = [n for n in second if n in docs]
+    if not a or not b:
+        return f"not measured yet (missing: {', '.join(n for n in (*first, *second) if n not in docs)})"
+    per = {n: flags(docs[n], flag, seeds) for n in (*a, *b)}
+    common = set.intersection(*(set(v) for v in per.values()))
+    mean_a = {s: np.mean([per[n][s] for n in a]) for s in common}
+    mean_b = {s: np.mean([per[n][s] for n in b]) for s in common}
+    higher = sum(mean_a[s] > mean_b[s] for s in common)
+    lower = sum(mean_a[s] < mean_b[s] for s in common)
+    pooled_a = [per[n][s] for n in a for s in common]
+    pooled_b = [per[n][s] for n in b for s in common]
+    missing = [n for n in (*first, *second) if n not in docs]
+    note = f"; not measured yet: {', '.join(missing)}" if missing else ""
+    return (
+        f"{' + '.join(a)}: {rate(pooled_a)} against {' + '.join(b)}: {rate(pooled_b)} over {len(common)} "
+        f"cases (pooled over rows); per case the first group higher on {higher}, lower on {lower}, "
+        f"sign test p = {sign_test_p(higher, lower):.2g}{note}"
+    )
+
+
+def pair_test(
+    docs: dict[str, dict[str, Any]], a: str, b: str, flag: Flag, seeds: set[int] | None = None
+) -> str:
+    """Two rows' rates of ``flag`` and the sign test on the cases where one of them has it."""
+    from d2a_bench.evaluation.report import sign_test_p
+
+    if a not in docs or b not in docs:
+        return f"{a} vs {b}: not measured yet"
+    fa, fb = flags(docs[a], flag, seeds), flags(docs[b], flag, seeds)
+    common = sorted(set(fa) & set(fb))
+    only_a = sum(fa[s] and not fb[s] for s in common)
+    only_b = sum(fb[s] and not fa[s] for s in common)
+    return (
+        f"{a} {rate(fa[s] for s in common)} vs {b} {rate(fb[s] for s in common)} "
+        f"(only {a} {only_a}, only {b} {only_b}, p = {sign_test_p(only_a, only_b):.2g})"
+    )
+
+
+def spearman(x: list[float], y: list[float], draws: int = 100_000) -> tuple[float, float]:
+    """Spearman's rank correlation (ties get their average rank) and its two-sided permutation
+    p-value (``draws`` random permutations of ``y``, seed 0; exact enough at 10 rows)."""
+
+    def ranks(v: list[float]) -> np.ndarray:
+        a = np.asarray(v, float)
+        order = a.argsort(kind="stable")
+        r = np.empty(len(a))
+        r[order] = np.arange(len(a), dtype=float)
+        for value in np.unique(a):  # ties: their mean rank
+            r[a == value] = r[a == value].mean()
+        return r
+
+    rx, ry = ranks(x), ranks(y)
+    if rx.std() == 0 or ry.std() == 0:
+        return float("nan"), 1.0
+    rho = float(np.corrcoef(rx, ry)[0, 1])
+    rng = np.random.default_rng(0)
+    perms = np.argsort(rng.random((draws, len(ry))), axis=1)
+    shuffled = ry[perms]
+    sx = (rx - rx.mean()) / rx.std()
+    sy = (shuffled - shuffled.mean(axis=1, keepdims=True)) / shuffled.std(axis=1, keepdims=True)
+    null = (sx[None] * sy).mean(axis=1)
+    p = float((np.abs(null) >= abs(rho) - 1e-12).mean())
+    return rho, p
+
+
+def suite_table(suite: str, docs: dict[str, dict[str, Any]], out: Path | None) -> str:
+    """The suite's table: every measured row in :data:`ROWS` order, paired with ``full``."""
+    from d2a_bench.evaluation.paper_table import latex_table, markdown_table, table_rows
+
+    present = [n for n in ROWS if n in docs]
+    missing = [n for n in ROWS if n not in docs]
+    if "full" not in present:
+        return f"`full` not measured on {suite} yet\n"
+    table = table_rows([docs[n] for n in present], reference=present.index("full"))
+    markdown = markdown_table(table)
+    if missing:
+        markdown += f"\nNot measured yet: {', '.join(missing)}.\n"
+    if out is not None:
+        caption = f"d2a-bench, {suite}: every row trained alike on the mix, paired with full"
+        (out / f"{suite}.md").write_text(f"# {suite}\n\n{markdown}")
+        (out / f"{suite}.tex").write_text(latex_table(table, caption=caption + "."))
+    return markdown
+
+
+def _decoy_split(docs: dict[str, dict[str, Any]]) -> tuple[set[int], set[int]]:
+    """heights' seeds with a decoy surface on the target's ray, and the rest."""
+    from path_figures import layout_kinds
+
+    doc = next(iter(docs.values()))
+    kinds = layout_kinds(doc["env_id"], [c["seed"] for c in doc["cases"]])
+    decoy = {s for s, k in kinds.items() if k == "decoy"}
+    return decoy, set(kinds) - decoy
+
+
+def _mean(doc: dict[str, Any], key: str) -> str:
+    value = doc.get(key)
+    return "n/a" if value is None else f"{value:.2f}"
+
+
+def _ordering(docs: dict[str, dict[str, Any]], strong: str, weak: str) -> str:
+    """``paper_table.ordering_line`` for two rows of a suite, or that one is not measured yet."""
+    from d2a_bench.evaluation.paper_table import ordering_line
+
+    if strong in docs and weak in docs:
+        return ordering_line(strong, docs[strong], weak, docs[weak])
+    return f"{strong} >= {weak}: not measured yet"
+
+
+def verdicts(
+    rows: dict[str, dict[str, dict[str, Any]]], controls: dict[str, dict[str, dict[str, Any]]]
+) -> str:
+    """Every claim on its suite, in the words the measurement allows."""
+    lines = ["# The paper's claims, each on its suite (issue 47)\n"]
+    heights = rows.get("heights", {})
+    lines.append("## 3-D over 2-D (heights)\n")
+    if heights:
+        decoy, plain = _decoy_split(heights)
+        for label, seeds in (("without a decoy", plain), ("decoy cases", decoy)):
+            lines.append(f"### {label} ({len(seeds)} cases)\n")
+            lines.append(f"- success: {group_test(heights, DEPTH_ROWS, FLAT_ROWS, success, seeds)}")
+            wrong = group_test(heights, DEPTH_ROWS, FLAT_ROWS, wrong_support, seeds)
+            lines.append(f"- placed on the wrong support: {wrong}")
+            for a in DEPTH_ROWS:
+                for b in FLAT_ROWS:
+                    lines.append(f"  - success, {pair_test(heights, a, b, success, seeds)}")
+            lines.append("")
+    else:
+        lines.append("not measured yet\n")
+    lines.append("## Object features (look-alikes)\n")
+    look = rows.get("lookalikes", {})
+    for label, flag in (
+        ("moved another object (replay)", moved_other_replay),
+        ("wrong object moved (video)", wrong_object_video),
+    ):
+        lines.append(f"- {label}: {group_test(look, FEATURE_ROWS, PLAIN_ROWS, flag)} (lower is better)")
+        for a in FEATURE_ROWS:
+            for b in PLAIN_ROWS:
+                lines.append(f"  - {pair_test(look, a, b, flag)}")
+    for control, doc in controls.get("lookalikes", {}).items():
+        lines.append(
+            f"- control {control}: wrong object moved (video) {_mean(doc, 'wrong_object_moved_video')}"
+        )
+    lines.append("\n## Occlusion (obstacle)\n")
+    obstacle = rows.get("obstacle", {})
+    if obstacle:
+        lines.append("| row | success | collided | tracked | tracked while hidden | tracked after hiding |")
+        lines.append("|---|---|---|---|---|---|")
+        for name, doc in {**controls.get("obstacle", {}), **obstacle}.items():
+            lines.append(
+                f"| {name} | {rate(flags(doc, success).values())} | {rate(flags(doc, collided).values())} | "
+                f"{_mean(doc, 'tracker_found')} | {_mean(doc, 'tracker_found_hidden')} | "
+                f"{_mean(doc, 'tracker_found_after_hidden')} |"
+            )
+        lines.append("")
+        for name in obstacle:
+            if name != "full":
+                lines.append(f"- collided, {pair_test(obstacle, 'full', name, collided)}")
+    else:
+        lines.append("not measured yet")
+    lines.append("\n## Table 3's ordering (full >= 3-D >= 2-D >= point), each suite\n")
+    for suite in SUITES:
+        docs = rows.get(suite, {})
+        for strong, weak in itertools.pairwise(TABLE3):
+            lines.append(f"- {suite}: {_ordering(docs, strong, weak)}")
+    lines.append("\n## Table 1's ordering (full above each baseline), each suite\n")
+    for suite in SUITES:
+        docs = rows.get(suite, {})
+        for base in BASELINES:
+            lines.append(f"- {suite}: {_ordering(docs, 'full', base)}")
+    lines.append("\n## The judge swap: full's RGB frames read by the RGB judge, each suite\n")
+    lines += [f"- {suite}: {_ordering(rows.get(suite, {}), 'full', 'full-rgb-judge')}" for suite in SUITES]
+    lines.append("\n## Beyond the paper: does full-displacement lead every row, each suite?\n")
+    for suite in SUITES:
+        docs = rows.get(suite, {})
+        for other in (n for n in ROWS if n != "full-displacement"):
+            lines.append(f"- {suite}: {_ordering(docs, 'full-displacement', other)}")
+    lines.append("\n## Do the suites re-rank the rows? (Spearman's rho of success against standard)\n")
+    standard = rows.get("standard", {})
+    for suite in SUITES[1:]:
+        docs = rows.get(suite, {})
+        shared = [n for n in ROWS if n in standard and n in docs]
+        if len(shared) < 3:
+            lines.append(f"- {suite}: fewer than 3 rows on both")
+            continue
+        rho, p = spearman(
+            [standard[n]["success_rate"] for n in shared], [docs[n]["success_rate"] for n in shared]
+        )
+        lines.append(f"- {suite}: rho = {rho:.2f} over {len(shared)} rows (permutation p = {p:.2g})")
+    return "\n".join(lines) + "\n"
+
+
+def plot_suites(rows: dict[str, dict[str, dict[str, Any]]], out: Path) -> None:
+    """Success [%] by row (one group per row), one marker per suite with its Wilson interval."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = [n for n in ROWS if any(n in docs for docs in rows.values())]
+    fig, ax = plt.subplots(figsize=(12, 4.2), layout="constrained")
+    width = 0.8 / len(SUITES)
+    for k, suite in enumerate(SUITES):
+        docs = rows.get(suite, {})
+        xs, ys, err = [], [], []
+        for i, name in enumerate(names):
+            if name in docs:
+                doc = docs[name]
+                value = 100 * doc["success_rate"]
+                low, high = (100 * v for v in doc["success_ci95"])
+                xs.append(i - 0.4 + width * (k + 0.5))
+                ys.append(value)
+                err.append((max(value - low, 0.0), max(high - value, 0.0)))
+        if xs:
+            ax.errorbar(xs, ys, yerr=np.array(err).T, fmt="o", capsize=3, markersize=5, label=suite)
+    ax.set_xticks(range(len(names)), names, rotation=20, ha="right", fontsize=9)
+    ax.set_ylabel("replays succeeding [%] (95 % Wilson)")
+    ax.set_ylim(-3, 103)
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8, ncols=len(SUITES), loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    print(f"wrote {out}")
+
+
+def main() -> None:
+    from paper_comparisons import plot_curves, validation_curves
+
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--results", default="benchmarks/results/mix_rows", help="the kept rows")
+    parser.add_argument("--controls", default="benchmarks/results/paths", help="issue 46's control runs")
+    parser.add_argument("--out", help="write <suite>.md / .tex and verdicts.md here")
+    parser.add_argument("--figure", help="write the figure of success by row and suite here (PNG)")
+    parser.add_argument("--curves", help="write the rows' learning curves here (PNG)")
+    args = parser.parse_args()
+
+    results = Path(args.results)
+    rows = load_rows(results)
+    out = Path(args.out) if args.out else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    for suite in SUITES:
+        print(f"## {suite}\n")
+        print(suite_table(suite, rows.get(suite, {}), out) if suite in rows else "not measured yet\n")
+    text = verdicts(rows, load_controls(Path(args.controls)))
+    print(text)
+    if out is not None:
+        (out / "verdicts.md").write_text(text)
+    if args.figure and rows:
+        plot_suites(rows, Path(args.figure))
+    if args.curves:
+        trained = tuple(n for n, r in ROWS.items() if r.trains)
+        plot_curves(validation_curves(results, trained, shipped_full=False), Path(args.curves), cases=40)
+
+
+if __name__ == "__main__":
+    main()
