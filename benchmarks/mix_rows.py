@@ -12,6 +12,7 @@ swap that tells judge from conditioning).
     python benchmarks/mix_rows.py score V      # evaluate on every suite; keeps results.json
     python benchmarks/mix_rows.py card V       # the row's model card and learning curve
     python benchmarks/mix_rows.py status       # what is trained and scored
+    python benchmarks/mix_rows.py queue        # each row in turn: train, card, score (resumable)
 
 ``score`` keeps each suite's ``results.json`` as ``benchmarks/results/mix_rows/<suite>/<row>.json``
 with the row's training record (``ablation``: steps, CPU minutes, the command), which
@@ -114,6 +115,24 @@ def training_record(args: argparse.Namespace, name: str) -> dict[str, Any]:
     }
 
 
+def trained(args: argparse.Namespace, name: str) -> bool:
+    """Whether the row's training checkpoint is complete."""
+    from d2a_bench.checkpoint_io import load_checkpoint
+
+    ckpt = checkpoint(args, name)
+    return ckpt.is_file() and bool(load_checkpoint(ckpt)["state"].get("complete"))
+
+
+def train(args: argparse.Namespace, name: str) -> None:
+    """The row's training, unless it trains nothing or is complete (a re-run would reload the data)."""
+    if not ROWS[name].trains:
+        return
+    if trained(args, name):
+        print(f"{name}: trained ({checkpoint(args, name)})", flush=True)
+        return
+    _run(train_argv(args, name))
+
+
 def score(args: argparse.Namespace, name: str) -> None:
     """Evaluate the row on each suite not kept yet, and keep its ``results.json``."""
     row = ROWS[name]
@@ -184,7 +203,7 @@ def status(args: argparse.Namespace) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("command", choices=("train", "score", "card", "status"))
+    parser.add_argument("command", choices=("train", "score", "card", "status", "queue"))
     parser.add_argument("rows", nargs="*", help=f"rows ({', '.join(ROWS)}); default: every row")
     parser.add_argument("--data", default="data/mix2000", help="training episodes (the same for every row)")
     parser.add_argument("--val", default="data/mixval100", help="held-out episodes for validation")
@@ -203,12 +222,13 @@ def main() -> None:
         status(args)
         return
     for name in args.rows or list(ROWS):
-        if args.command == "train":
-            if ROWS[name].trains:
-                _run(train_argv(args, name))
-        elif args.command == "score":
+        if args.command in ("train", "queue"):
+            train(args, name)
+        if args.command == "queue" and ROWS[name].trains:
+            card(args, name)
+        if args.command in ("score", "queue"):
             score(args, name)
-        else:
+        if args.command == "card":
             card(args, name)
 
 
