@@ -58,10 +58,14 @@ class Row:
     """``rgbd`` or ``rgb``: the policy ``evaluate --policy`` reads the videos with."""
     trains: bool = True
     """False: the row reads another row's weights (a judge swap trains nothing)."""
+    val_every: int = 2000
+    """Steps between its validations: ``full``'s curve, which sets the step count, every 1000; the
+    others every 2000 (validation draws nothing from the training's random stream, so the
+    cadence leaves the training as it is, and 7 validations save 15 minutes a row)."""
 
 
 ROWS: dict[str, Row] = {
-    "full": Row("full", "rgbd"),
+    "full": Row("full", "rgbd", val_every=1000),
     "trajectory-3d": Row("trajectory-3d", "rgbd"),
     "trajectory-2d": Row("trajectory-2d", "rgbd"),
     "point": Row("point", "rgbd"),
@@ -92,7 +96,8 @@ def train_argv(args: argparse.Namespace, name: str) -> list[str]:
     argv = ["train-generator", "--data", args.data, "--val", args.val, "--variant", ROWS[name].variant]
     argv += ["--out", str(checkpoint(args, name)), "--steps", str(args.steps)]
     argv += ["--autoencoder-from", AUTOENCODER, *shlex.split(RECIPE)]
-    argv += ["--val-cases", str(args.val_cases), "--val-every", str(args.val_every)]
+    every = args.val_every or ROWS[name].val_every
+    argv += ["--val-cases", str(args.val_cases), "--val-every", str(every)]
     return argv
 
 
@@ -188,7 +193,7 @@ def status(args: argparse.Namespace) -> None:
     print("|---|---|---|" + "---|" * len(SUITES))
     for name, row in ROWS.items():
         ckpt = checkpoint(args, name)
-        trained = "no"
+        progress = "no"
         if ckpt.is_file():
             state = load_checkpoint(ckpt)["state"]
             trained = f"{state['step']}/{args.steps}" + (
@@ -198,7 +203,7 @@ def status(args: argparse.Namespace) -> None:
         for suite in SUITES:
             kept = RESULTS / suite / f"{name}.json"
             cells.append(f"{json.loads(kept.read_text())['success_rate']:.2f}" if kept.is_file() else "")
-        print(f"| {name} | {row.judge} | {trained} | " + " | ".join(cells) + " |")
+        print(f"| {name} | {row.judge} | {progress} | " + " | ".join(cells) + " |")
 
 
 def main() -> None:
@@ -210,7 +215,7 @@ def main() -> None:
     parser.add_argument("--work", default="checkpoints/work/i47", help="resumable checkpoints and runs")
     parser.add_argument("--steps", type=int, default=STEPS)
     parser.add_argument("--val-cases", type=int, default=40)
-    parser.add_argument("--val-every", type=int, default=1000)
+    parser.add_argument("--val-every", type=int, help="steps between validations (default: the row's)")
     parser.add_argument("--suites", type=lambda s: s.split(","), default=list(SUITES))
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--partial", action="store_true", help="score a row whose training is not complete")

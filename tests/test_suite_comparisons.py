@@ -68,7 +68,7 @@ def test_every_rows_commands_parse_and_name_a_registered_variant(comparisons):
 
     mix_rows = sys.modules["mix_rows"]  # imported by suite_comparisons, from benchmarks/
     args = argparse.Namespace(
-        data="data/mix2000", val="data/mixval100", work="w", steps=14000, val_cases=40, val_every=1000
+        data="data/mix2000", val="data/mixval100", work="w", steps=14000, val_cases=40, val_every=None
     )
     for name, row in mix_rows.ROWS.items():
         assert row.variant in VARIANTS and row.judge in ("rgb", "rgbd")
