@@ -196,7 +196,7 @@ def status(args: argparse.Namespace) -> None:
         progress = "no"
         if ckpt.is_file():
             state = load_checkpoint(ckpt)["state"]
-            trained = f"{state['step']}/{args.steps}" + (
+            progress = f"{state['step']}/{args.steps}" + (
                 "" if state.get("complete") else " (running or stopped)"
             )
         cells = []
