@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import itertools
 import sys
-from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +30,16 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).parent))
 
 from mix_rows import ROWS, SUITES
+
+from d2a_bench.evaluation.claims import (
+    CaseFlag,
+    collided,
+    moved_other_in_replay,
+    rank_correlation,
+    succeeded,
+    wrong_object_in_video,
+    wrong_support,
+)
 
 DEPTH_ROWS = ("full", "trajectory-3d", "levitor-sim")
 """The schemes given the path's depth (heights' 3-D claim)."""
@@ -44,32 +53,6 @@ TABLE3 = ("full", "trajectory-3d", "trajectory-2d", "point")
 """Table 3's ordering, strongest first (the first-frame rows are the controls here)."""
 BASELINES = ("tora-sim", "motionctrl-sim", "draganything-sim", "levitor-sim")
 """Table 1's re-implemented seed baselines (RGB only, the RGB judge: the paper's protocol)."""
-
-Flag = Callable[[dict[str, Any]], bool | None]
-"""A per-case yes / no read from a case record (None: the case cannot say)."""
-
-
-def success(case: dict[str, Any]) -> bool | None:
-    return bool(case["success"])
-
-
-def wrong_support(case: dict[str, Any]) -> bool | None:
-    return case.get("reason") == "placed on the wrong support"
-
-
-def collided(case: dict[str, Any]) -> bool | None:
-    # Collisions are tested first of the failures (replay.FAILURES), so a collided replay says so.
-    return case.get("reason") == "collided"
-
-
-def moved_other_replay(case: dict[str, Any]) -> bool | None:
-    value = case.get("replay_moved_other_object")
-    return None if value is None else bool(value)
-
-
-def wrong_object_video(case: dict[str, Any]) -> bool | None:
-    value = case.get("wrong_object_moved_video")
-    return None if value is None else bool(value)
 
 
 def load_rows(results: Path) -> dict[str, dict[str, dict[str, Any]]]:
@@ -98,106 +81,26 @@ def load_controls(paths: Path) -> dict[str, dict[str, dict[str, Any]]]:
     return out
 
 
-def flags(doc: dict[str, Any], flag: Flag, seeds: set[int] | None = None) -> dict[int, bool]:
-    """seed -> the flag, over the cases that can say (within ``seeds`` when given)."""
-    out = {}
-    for case in doc["cases"]:
-        if seeds is not None and case["seed"] not in seeds:
-            continue
-        value = flag(case)
-        if value is not None:
-            out[case["seed"]] = value
-    return out
-
-
-def rate(values: Iterable[bool]) -> str:
-    """``k/n = r % (low-high)``, the Wilson 95 % interval."""
-    from d2a_bench.metrics.scores import wilson_interval
-
-    got = list(values)
-    if not got:
-        return "n/a"
-    k, n = sum(got), len(got)
-    low, high = wilson_interval(k, n)
-    return f"{k}/{n} = {100 * k / n:.0f} % ({100 * low:.0f}-{100 * high:.0f})"
-
-
-def group_test(
-    docs: dict[str, dict[str, Any]],
+def _compare(
+    runs: dict[str, dict[str, Any]],
     first: tuple[str, ...],
     second: tuple[str, ...],
-    flag: Flag,
+    flag: CaseFlag,
     seeds: set[int] | None = None,
 ) -> str:
-    """The two groups' rates and a paired test over cases: on each case every row of both groups
-    says, the group's mean; the sign test counts the cases where the first group's mean is higher
-    against those where it is lower. Rows not measured are named and left out."""
-    from d2a_bench.evaluation.report import sign_test_p
+    from d2a_bench.evaluation.claims import compare
 
-    a = [n for n in first if n in docs]
-    b = [n for n in second if n in docs]
-    if not a or not b:
-        return f"not measured yet (missing: {', '.join(n for n in (*first, *second) if n not in docs)})"
-    per = {n: flags(docs[n], flag, seeds) for n in (*a, *b)}
-    common = set.intersection(*(set(v) for v in per.values()))
-    mean_a = {s: np.mean([per[n][s] for n in a]) for s in common}
-    mean_b = {s: np.mean([per[n][s] for n in b]) for s in common}
-    higher = sum(mean_a[s] > mean_b[s] for s in common)
-    lower = sum(mean_a[s] < mean_b[s] for s in common)
-    pooled_a = [per[n][s] for n in a for s in common]
-    pooled_b = [per[n][s] for n in b for s in common]
-    missing = [n for n in (*first, *second) if n not in docs]
-    note = f"; not measured yet: {', '.join(missing)}" if missing else ""
-    return (
-        f"{' + '.join(a)}: {rate(pooled_a)} against {' + '.join(b)}: {rate(pooled_b)} over {len(common)} "
-        f"cases (pooled over rows); per case the first group higher on {higher}, lower on {lower}, "
-        f"sign test p = {sign_test_p(higher, lower):.2g}{note}"
-    )
+    found = compare(runs, first, second, flag, seeds)
+    if found is None:
+        return f"{' + '.join(first)} vs {' + '.join(second)}: not measured yet"
+    return found.describe()
 
 
-def pair_test(
-    docs: dict[str, dict[str, Any]], a: str, b: str, flag: Flag, seeds: set[int] | None = None
-) -> str:
-    """Two rows' rates of ``flag`` and the sign test on the cases where one of them has it."""
-    from d2a_bench.evaluation.report import sign_test_p
+def _rate(run: dict[str, Any], flag: CaseFlag) -> str:
+    from d2a_bench.evaluation.claims import case_flags, rate_text
 
-    if a not in docs or b not in docs:
-        return f"{a} vs {b}: not measured yet"
-    fa, fb = flags(docs[a], flag, seeds), flags(docs[b], flag, seeds)
-    common = sorted(set(fa) & set(fb))
-    only_a = sum(fa[s] and not fb[s] for s in common)
-    only_b = sum(fb[s] and not fa[s] for s in common)
-    return (
-        f"{a} {rate(fa[s] for s in common)} vs {b} {rate(fb[s] for s in common)} "
-        f"(only {a} {only_a}, only {b} {only_b}, p = {sign_test_p(only_a, only_b):.2g})"
-    )
-
-
-def spearman(x: list[float], y: list[float], draws: int = 100_000) -> tuple[float, float]:
-    """Spearman's rank correlation (ties get their average rank) and its two-sided permutation
-    p-value (``draws`` random permutations of ``y``, seed 0; exact enough at 10 rows)."""
-
-    def ranks(v: list[float]) -> np.ndarray:
-        a = np.asarray(v, float)
-        order = a.argsort(kind="stable")
-        r = np.empty(len(a))
-        r[order] = np.arange(len(a), dtype=float)
-        for value in np.unique(a):  # ties: their mean rank
-            r[a == value] = r[a == value].mean()
-        return r
-
-    rx, ry = ranks(x), ranks(y)
-    if rx.std() == 0 or ry.std() == 0:
-        return float("nan"), 1.0
-    rho = float(np.corrcoef(rx, ry)[0, 1])
-    rng = np.random.default_rng(0)
-    perms = np.argsort(rng.random((draws, len(ry))), axis=1)
-    shuffled = ry[perms]
-    sx = (rx - rx.mean()) / rx.std()
-    sy = (shuffled - shuffled.mean(axis=1, keepdims=True)) / shuffled.std(axis=1, keepdims=True)
-    null = (sx[None] * sy).mean(axis=1)
-    p = float((np.abs(null) >= abs(rho) - 1e-12).mean())
-    return rho, p
+    values = case_flags(run, flag).values()
+    return rate_text(sum(values), len(values))
 
 
 def suite_table(suite: str, docs: dict[str, dict[str, Any]], out: Path | None) -> str:
@@ -254,25 +157,25 @@ def verdicts(
         decoy, plain = _decoy_split(heights)
         for label, seeds in (("without a decoy", plain), ("decoy cases", decoy)):
             lines.append(f"### {label} ({len(seeds)} cases)\n")
-            lines.append(f"- success: {group_test(heights, DEPTH_ROWS, FLAT_ROWS, success, seeds)}")
-            wrong = group_test(heights, DEPTH_ROWS, FLAT_ROWS, wrong_support, seeds)
+            lines.append(f"- success: {_compare(heights, DEPTH_ROWS, FLAT_ROWS, succeeded, seeds)}")
+            wrong = _compare(heights, DEPTH_ROWS, FLAT_ROWS, wrong_support, seeds)
             lines.append(f"- placed on the wrong support: {wrong}")
             for a in DEPTH_ROWS:
                 for b in FLAT_ROWS:
-                    lines.append(f"  - success, {pair_test(heights, a, b, success, seeds)}")
+                    lines.append(f"  - success, {_compare(heights, (a,), (b,), succeeded, seeds)}")
             lines.append("")
     else:
         lines.append("not measured yet\n")
     lines.append("## Object features (look-alikes)\n")
     look = rows.get("lookalikes", {})
     for label, flag in (
-        ("moved another object (replay)", moved_other_replay),
-        ("wrong object moved (video)", wrong_object_video),
+        ("moved another object (replay)", moved_other_in_replay),
+        ("wrong object moved (video)", wrong_object_in_video),
     ):
-        lines.append(f"- {label}: {group_test(look, FEATURE_ROWS, PLAIN_ROWS, flag)} (lower is better)")
+        lines.append(f"- {label}: {_compare(look, FEATURE_ROWS, PLAIN_ROWS, flag)} (lower is better)")
         for a in FEATURE_ROWS:
             for b in PLAIN_ROWS:
-                lines.append(f"  - {pair_test(look, a, b, flag)}")
+                lines.append(f"  - {_compare(look, (a,), (b,), flag)}")
     for control, doc in controls.get("lookalikes", {}).items():
         lines.append(
             f"- control {control}: wrong object moved (video) {_mean(doc, 'wrong_object_moved_video')}"
@@ -284,14 +187,14 @@ def verdicts(
         lines.append("|---|---|---|---|---|---|")
         for name, doc in {**controls.get("obstacle", {}), **obstacle}.items():
             lines.append(
-                f"| {name} | {rate(flags(doc, success).values())} | {rate(flags(doc, collided).values())} | "
+                f"| {name} | {_rate(doc, succeeded)} | {_rate(doc, collided)} | "
                 f"{_mean(doc, 'tracker_found')} | {_mean(doc, 'tracker_found_hidden')} | "
                 f"{_mean(doc, 'tracker_found_after_hidden')} |"
             )
         lines.append("")
         for name in obstacle:
             if name != "full":
-                lines.append(f"- collided, {pair_test(obstacle, 'full', name, collided)}")
+                lines.append(f"- collided, {_compare(obstacle, ('full',), (name,), collided)}")
     else:
         lines.append("not measured yet")
     lines.append("\n## Table 3's ordering (full >= 3-D >= 2-D >= point), each suite\n")
@@ -319,7 +222,7 @@ def verdicts(
         if len(shared) < 3:
             lines.append(f"- {suite}: fewer than 3 rows on both")
             continue
-        rho, p = spearman(
+        rho, p = rank_correlation(
             [standard[n]["success_rate"] for n in shared], [docs[n]["success_rate"] for n in shared]
         )
         lines.append(f"- {suite}: rho = {rho:.2f} over {len(shared)} rows (permutation p = {p:.2g})")
