@@ -31,6 +31,8 @@ def main() -> None:
     parser.add_argument("--val", required=True, help="held-out episodes")
     parser.add_argument("--cases", type=int, default=40, help="episodes of each (default 40)")
     args = parser.parse_args()
+    if args.cases < 1:
+        parser.error(f"--cases must be at least 1, not {args.cases}")
 
     pipe = load_generator(args.checkpoint)
     print("| episodes | cases | replay success | trajectory L1 [px] | joint MAE [rad] | pixel L1 | CPU [s] |")

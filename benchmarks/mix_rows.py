@@ -101,11 +101,20 @@ def train_argv(args: argparse.Namespace, name: str) -> list[str]:
     return argv
 
 
-def training_record(args: argparse.Namespace, name: str) -> dict[str, Any]:
-    """What ``suite_comparisons.py`` prints beside a row: steps, CPU minutes, how it was trained."""
+def _trained_state(args: argparse.Namespace, name: str) -> dict[str, Any]:
+    """The row's training state; one line and exit 1 when it has no checkpoint yet."""
     from d2a_bench.checkpoint_io import load_checkpoint
 
-    state = load_checkpoint(checkpoint(args, name))["state"]
+    ckpt = checkpoint(args, name)
+    if not ckpt.is_file():
+        raise SystemExit(f"{name}: no checkpoint at {ckpt}; train it first (mix_rows.py train {name})")
+    state: dict[str, Any] = load_checkpoint(ckpt)["state"]
+    return state
+
+
+def training_record(args: argparse.Namespace, name: str) -> dict[str, Any]:
+    """What ``suite_comparisons.py`` prints beside a row: steps, CPU minutes, how it was trained."""
+    state = _trained_state(args, name)
     vals = [e for e in state["log"] if "val_success" in e]
     return {
         "steps": int(state["step"]),
@@ -165,11 +174,11 @@ def score(args: argparse.Namespace, name: str) -> None:
 
 def card(args: argparse.Namespace, name: str) -> None:
     """The row's model card (``<row>.md``) and validation log (``<row>.log.json``) beside its results."""
-    from d2a_bench.checkpoint_io import load_checkpoint
     from d2a_bench.generator.card import model_card
 
     if not ROWS[name].trains:
         raise SystemExit(f"{name} reads {ROWS[name].variant}'s weights: its card is that row's")
+    log = _trained_state(args, name)["log"]
     ckpt = checkpoint(args, name)
     command = (
         "python benchmarks/mix_rows.py train "
@@ -181,7 +190,6 @@ def card(args: argparse.Namespace, name: str) -> None:
     if name != "full":
         text += "\nThe row's weights stay in the gitignored work folder (only the shipped row's ship).\n"
     (RESULTS / f"{name}.md").write_text(text)
-    log = load_checkpoint(ckpt)["state"]["log"]
     (RESULTS / f"{name}.log.json").write_text(json.dumps(log, indent=1))
     print(f"wrote {RESULTS / name}.md and .log.json")
 
