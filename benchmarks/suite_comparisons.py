@@ -53,6 +53,12 @@ TABLE3 = ("full", "trajectory-3d", "trajectory-2d", "point")
 """Table 3's ordering, strongest first (the first-frame rows are the controls here)."""
 BASELINES = ("tora-sim", "motionctrl-sim", "draganything-sim", "levitor-sim")
 """Table 1's re-implemented seed baselines (RGB only, the RGB judge: the paper's protocol)."""
+JUDGE_NAMES = {"rgbd": "RGB-D", "rgb": "RGB"}
+SHIP_FLOOR = 0.88
+"""``full`` on the mix ships as ``ours`` only if it replays at least this share of ``standard``
+(issue 47: 88/100, against the shipped generator's 90 with issue 27's judges)."""
+NEW_SUITES = SUITES[1:]
+"""The suites beyond ``standard``, where the beyond-the-paper row must lead ``full`` to ship."""
 
 
 def load_rows(results: Path) -> dict[str, dict[str, dict[str, Any]]]:
@@ -79,6 +85,90 @@ def load_controls(paths: Path) -> dict[str, dict[str, dict[str, Any]]]:
             if path.is_file():
                 out.setdefault(suite, {})[control] = load_results(path)
     return out
+
+
+def load_shipped(paths: Path) -> dict[str, dict[str, Any]]:
+    """suite -> ``results.json`` of the shipped ``ours`` (trained on ``standard``; issue 46's runs)."""
+    from d2a_bench.evaluation.report import load_results
+
+    return {s: load_results(paths / s / "ours.json") for s in SUITES if (paths / s / "ours.json").is_file()}
+
+
+def pooled(
+    rows: dict[str, dict[str, dict[str, Any]]], name: str, suites: tuple[str, ...]
+) -> dict[str, Any] | None:
+    """One run of ``name``'s cases over ``suites`` (their seeds are disjoint), or None when a suite
+    has not measured it yet."""
+    if any(name not in rows.get(suite, {}) for suite in suites):
+        return None
+    return {"cases": [c for suite in suites for c in rows[suite][name]["cases"]]}
+
+
+def _lost(found: Any) -> bool:
+    """Whether the first side is below the second with the sign test's p < 0.05."""
+    return bool(found.first_lower > found.first_higher and found.p_value < 0.05)
+
+
+def ship_rule(rows: dict[str, dict[str, dict[str, Any]]], shipped: dict[str, dict[str, Any]]) -> str:
+    """What ships, by the rule the issue fixed before any row was measured: ``full`` on the mix
+    replaces the shipped ``ours`` if it replays >= :data:`SHIP_FLOOR` of ``standard`` and no
+    baseline row beats it on ``heights`` (paired sign test, p < 0.05); ``full-displacement``'s
+    weights ship too if, pooled over :data:`NEW_SUITES`, it beats ``full`` (p < 0.05) and loses
+    to it on none of them."""
+    from d2a_bench.evaluation.claims import compare
+
+    lines = ["## What ships (the rule fixed before the rows were measured)\n"]
+    full = rows.get("standard", {}).get("full")
+    if full is None:
+        return "\n".join([*lines, "full not measured on standard yet", ""])
+    holds = full["success_rate"] >= SHIP_FLOOR
+    lines.append(
+        f"- standard: full {_rate(full, succeeded)}, the floor {100 * SHIP_FLOOR:.0f} % "
+        + ("held" if holds else "missed")
+    )
+    lines.append("- full on the mix against the shipped ours (trained on standard), paired:")
+    for suite, doc in shipped.items():
+        mine = rows.get(suite, {}).get("full")
+        if mine is not None:
+            found = compare({"full": mine, "shipped-ours": doc}, ("full",), ("shipped-ours",), succeeded)
+            lines.append(f"  - {suite}: {found.describe() if found else 'no shared cases'}")
+    heights = rows.get("heights", {})
+    beaten, untold = [], []
+    for base in BASELINES:
+        found = compare(heights, ("full",), (base,), succeeded)
+        if found is None:
+            untold.append(base)
+        elif _lost(found):
+            beaten.append(base)
+    if beaten:
+        lines.append(f"- heights: full is beaten by {', '.join(beaten)} (p < 0.05)")
+    if not holds or beaten:
+        verdict = "full on the mix does not ship"
+    elif untold:
+        verdict = f"undecided: {', '.join(untold)} not measured on heights yet"
+    else:
+        verdict = "full on the mix ships as ours (d2a_bench/generator/checkpoints/full.pt)"
+    lines.append(f"- verdict: {verdict}")
+    displacement, reference = pooled(rows, "full-displacement", NEW_SUITES), pooled(rows, "full", NEW_SUITES)
+    if displacement is None or reference is None:
+        lines.append("- full-displacement: not measured on every new suite yet")
+    else:
+        found = compare(
+            {"full-displacement": displacement, "full": reference},
+            ("full-displacement",),
+            ("full",),
+            succeeded,
+        )
+        assert found is not None
+        lost = [
+            s for s in NEW_SUITES if _lost(compare(rows[s], ("full-displacement",), ("full",), succeeded))
+        ]
+        leads = found.first_higher > found.first_lower and found.p_value < 0.05 and not lost
+        lines.append(f"- full-displacement against full over {', '.join(NEW_SUITES)}: {found.describe()}")
+        if lost:
+            lines.append(f"  - it loses to full on {', '.join(lost)} (p < 0.05)")
+        lines.append("  - its weights " + ("ship too" if leads else "do not ship"))
+    return "\n".join(lines) + "\n"
 
 
 def _compare(
@@ -111,7 +201,9 @@ def suite_table(suite: str, docs: dict[str, dict[str, Any]], out: Path | None) -
     missing = [n for n in ROWS if n not in docs]
     if "full" not in present:
         return f"`full` not measured on {suite} yet\n"
-    table = table_rows([docs[n] for n in present], reference=present.index("full"))
+    # Rows named as in the verdicts, with their judge (the method labels repeat across the swap).
+    named = [{**docs[n], "method_label": f"{n} ({JUDGE_NAMES[ROWS[n].judge]} judge)"} for n in present]
+    table = table_rows(named, reference=present.index("full"))
     markdown = markdown_table(table)
     if missing:
         markdown += f"\nNot measured yet: {', '.join(missing)}.\n"
@@ -282,6 +374,7 @@ def main() -> None:
         print(f"## {suite}\n")
         print(suite_table(suite, rows.get(suite, {}), out) if suite in rows else "not measured yet\n")
     text = verdicts(rows, load_controls(Path(args.controls)))
+    text += "\n" + ship_rule(rows, load_shipped(Path(args.controls)))
     print(text)
     if out is not None:
         (out / "verdicts.md").write_text(text)

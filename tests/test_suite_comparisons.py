@@ -42,3 +42,45 @@ def test_every_rows_commands_parse_and_name_a_registered_variant(scripts):
     assert mix_rows.checkpoint(args, "full-rgb-judge") == mix_rows.checkpoint(args, "full")
     claimed = comparisons.DEPTH_ROWS + comparisons.FLAT_ROWS + comparisons.TABLE3 + comparisons.BASELINES
     assert set(claimed) <= set(mix_rows.ROWS)
+
+
+def _run(successes: list[bool], seed0: int) -> dict:
+    cases = [{"seed": seed0 + i, "success": ok} for i, ok in enumerate(successes)]
+    return {"success_rate": sum(successes) / len(successes), "cases": cases}
+
+
+def test_the_ship_rule_follows_standards_floor_the_baselines_on_heights_and_the_new_suites(scripts):
+    """full ships only at >= 88 % of standard and unbeaten on heights; undecided while a baseline
+    is missing; full-displacement's weights ship only when it beats full pooled over the new
+    suites and loses on none."""
+    _, comparisons = scripts
+    suites = {s: 1_000_000 * (k + 2) for k, s in enumerate(comparisons.SUITES)}
+    good = [True] * 90 + [False] * 10
+    rows = {"standard": {"full": _run(good, suites["standard"])}}
+    rows["heights"] = {"full": _run([True] * 50 + [False] * 50, suites["heights"])}
+    shipped = {"standard": _run([True] * 91 + [False] * 9, suites["standard"])}
+    text = comparisons.ship_rule(rows, shipped)
+    assert "undecided: tora-sim, motionctrl-sim, draganything-sim, levitor-sim" in text
+    assert "standard: full 90/100" in text and "shipped-ours" in text
+    for base in comparisons.BASELINES:  # one baseline ties, the others trail
+        tied = base == "tora-sim"
+        rows["heights"][base] = _run(
+            [True] * (50 if tied else 20) + [False] * (50 if tied else 80), suites["heights"]
+        )
+    assert "verdict: full on the mix ships" in comparisons.ship_rule(rows, shipped)
+    # A baseline 30 cases ahead on heights: beaten, whatever standard says.
+    rows["heights"]["levitor-sim"] = _run([True] * 80 + [False] * 20, suites["heights"])
+    text = comparisons.ship_rule(rows, shipped)
+    assert "beaten by levitor-sim" in text and "verdict: full on the mix does not ship" in text
+    rows["heights"]["levitor-sim"] = _run([False] * 100, suites["heights"])
+    rows["standard"]["full"] = _run([True] * 87 + [False] * 13, suites["standard"])
+    assert "floor 88 % missed" in comparisons.ship_rule(rows, shipped)
+    # full-displacement: ahead on every new suite ships; behind on one (p < 0.05) does not.
+    assert "not measured on every new suite yet" in comparisons.ship_rule(rows, shipped)
+    for suite in comparisons.NEW_SUITES:
+        rows.setdefault(suite, {})["full"] = _run([True] * 50 + [False] * 50, suites[suite])
+        rows[suite]["full-displacement"] = _run([True] * 60 + [False] * 40, suites[suite])
+    assert "its weights ship too" in comparisons.ship_rule(rows, shipped)
+    rows["hard"]["full-displacement"] = _run([False] * 100, suites["hard"])
+    text = comparisons.ship_rule(rows, shipped)
+    assert "loses to full on hard" in text and "its weights do not ship" in text
