@@ -214,6 +214,41 @@ def suite_table(suite: str, docs: dict[str, dict[str, Any]], out: Path | None) -
     return markdown
 
 
+def summary_table(rows: dict[str, dict[str, dict[str, Any]]]) -> str:
+    """Every row against every suite on one screen (the README's comparison): success with its
+    Wilson interval and, beside ``full``'s, the cases only ``full`` / only the row replays with the
+    sign test's p; then the row's training steps and CPU minutes."""
+    from d2a_bench.evaluation.report import paired
+
+    names = [n for n in ROWS if any(n in docs for docs in rows.values())]
+    lines = [
+        "| row (judge) | " + " | ".join(SUITES) + " | steps | CPU-min |",
+        "|---|" + "---|" * (len(SUITES) + 2),
+    ]
+    for name in names:
+        cells, record = [], None
+        for suite in SUITES:
+            doc = rows.get(suite, {}).get(name)
+            if doc is None:
+                cells.append("")
+                continue
+            record = record or doc.get("ablation")
+            low, high = (100 * v for v in doc["success_ci95"])
+            cell = f"{100 * doc['success_rate']:.0f} ({low:.0f}-{high:.0f})"
+            full = rows[suite].get("full")
+            test = None if name == "full" or full is None else paired(full, doc)
+            if test is not None:
+                cell += f"; {test['only_a']} / {test['only_b']}, p = {test['p_value']:.2g}"
+            cells.append(cell)
+        steps, cpu = ("", "") if record is None else (str(record.get("steps", "")), "")
+        if record is not None:
+            shared = record.get("weights_of")
+            cpu = f"{shared}'s weights" if shared else f"{record.get('denoiser_cpu_min', 0):.0f}"
+        label = f"`{name}` ({JUDGE_NAMES[ROWS[name].judge]})"
+        lines.append(f"| {label} | " + " | ".join(cells) + f" | {steps} | {cpu} |")
+    return "\n".join(lines) + "\n"
+
+
 def _decoy_split(docs: dict[str, dict[str, Any]]) -> tuple[set[int], set[int]]:
     """heights' seeds with a decoy surface on the target's ray, and the rest."""
     from path_figures import layout_kinds
@@ -370,6 +405,10 @@ def main() -> None:
     out = Path(args.out) if args.out else None
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
+    summary = summary_table(rows)
+    print("## Every row on every suite\n\n" + summary)
+    if out is not None:
+        (out / "summary.md").write_text(f"# Every row on every suite (success [%], Wilson 95 %)\n\n{summary}")
     for suite in SUITES:
         print(f"## {suite}\n")
         print(suite_table(suite, rows.get(suite, {}), out) if suite in rows else "not measured yet\n")

@@ -84,3 +84,34 @@ def test_the_ship_rule_follows_standards_floor_the_baselines_on_heights_and_the_
     rows["hard"]["full-displacement"] = _run([False] * 100, suites["hard"])
     text = comparisons.ship_rule(rows, shipped)
     assert "loses to full on hard" in text and "its weights do not ship" in text
+
+
+def test_the_summary_table_pairs_each_row_with_full_on_each_suite(scripts):
+    """One line a row: success and interval on each suite it has, the paired counts against
+    full's cases there, its steps and CPU minutes; a judge swap names the weights it reads."""
+    _, comparisons = scripts
+
+    def doc(successes, record):
+        run = _run(successes, 2_000_000)
+        return {
+            **run,
+            "env_id": "D2A-PickPlace-v0",
+            "method_label": f"run {sum(successes)}",
+            "success_ci95": (0.5, 0.9),
+            **record,
+        }
+
+    train = {"ablation": {"steps": 14000, "denoiser_cpu_min": 358.4}}
+    rows = {
+        "standard": {
+            "full": doc([True] * 9 + [False], train),
+            "tora-sim": doc([False] * 8 + [True] * 2, train),
+            "full-rgb-judge": doc([True] * 10, {"ablation": {"steps": 14000, "weights_of": "full"}}),
+        }
+    }
+    lines = comparisons.summary_table(rows).splitlines()
+    assert lines[0].startswith("| row (judge) | standard | heights |")
+    full, tora, swap = lines[2], lines[3], lines[4]
+    assert full.startswith("| `full` (RGB-D) | 90 (50-90) |") and full.endswith("| 14000 | 358 |")
+    assert "| 20 (50-90); 8 / 1, p = 0.039 |" in tora and tora.startswith("| `tora-sim` (RGB)")
+    assert swap.endswith("| 14000 | full's weights |") and "0 / 1, p = 1 |" in swap
