@@ -104,11 +104,6 @@ def pooled(
     return {"cases": [c for suite in suites for c in rows[suite][name]["cases"]]}
 
 
-def _lost(found: Any) -> bool:
-    """Whether the first side is below the second with the sign test's p < 0.05."""
-    return bool(found.first_lower > found.first_higher and found.p_value < 0.05)
-
-
 def ship_rule(rows: dict[str, dict[str, dict[str, Any]]], shipped: dict[str, dict[str, Any]]) -> str:
     """What ships, by the rule the issue fixed before any row was measured: ``full`` on the mix
     replaces the shipped ``ours`` if it replays >= :data:`SHIP_FLOOR` of ``standard`` and no
@@ -138,7 +133,7 @@ def ship_rule(rows: dict[str, dict[str, dict[str, Any]]], shipped: dict[str, dic
         found = compare(heights, ("full",), (base,), succeeded)
         if found is None:
             untold.append(base)
-        elif _lost(found):
+        elif found.verdict == "lower":
             beaten.append(base)
     if beaten:
         lines.append(f"- heights: full is beaten by {', '.join(beaten)} (p < 0.05)")
@@ -161,9 +156,12 @@ def ship_rule(rows: dict[str, dict[str, dict[str, Any]]], shipped: dict[str, dic
         )
         assert found is not None
         lost = [
-            s for s in NEW_SUITES if _lost(compare(rows[s], ("full-displacement",), ("full",), succeeded))
+            s
+            for s in NEW_SUITES
+            if getattr(compare(rows[s], ("full-displacement",), ("full",), succeeded), "verdict", "")
+            == "lower"
         ]
-        leads = found.first_higher > found.first_lower and found.p_value < 0.05 and not lost
+        leads = found.verdict == "higher" and not lost
         lines.append(f"- full-displacement against full over {', '.join(NEW_SUITES)}: {found.describe()}")
         if lost:
             lines.append(f"  - it loses to full on {', '.join(lost)} (p < 0.05)")

@@ -60,3 +60,14 @@ def test_a_flag_only_counts_the_cases_that_can_say():
     only_second = {"cases": [{"seed": 1, "x": None}, {"seed": 2, "x": True}]}
     assert case_flags(only_second, lambda c: c["x"]) == {2: True}
     assert rate_text(0, 0) == "n/a" and rate_text(1, 1).startswith("1/1 = 100 %")
+
+
+def test_the_verdict_says_only_what_the_sign_test_allows():
+    """Six cases all one way (p = 0.031) are a verdict either way round; five (p = 0.062) are not."""
+    ahead, behind = _run([True] * 6), _run([False] * 6)
+    assert compare({"a": ahead, "b": behind}, ("a",), ("b",), succeeded).verdict == "higher"  # type: ignore[union-attr]
+    found = compare({"a": ahead, "b": behind}, ("b",), ("a",), succeeded)
+    assert found is not None and found.verdict == "lower" and found.describe().endswith(": the first lower")
+    five = {"a": _run([True] * 5 + [False]), "b": behind}
+    found = compare(five, ("a",), ("b",), succeeded)
+    assert found is not None and found.p_value > 0.05 and found.describe().endswith(": not told apart")

@@ -89,15 +89,24 @@ class Comparison:
     missing: tuple[str, ...] = ()
     """Rows asked for that have no run (left out)."""
 
+    @property
+    def verdict(self) -> str:
+        """What the test allows saying: the first side ``higher`` or ``lower`` (p < 0.05), else
+        ``not told apart``."""
+        if self.p_value < 0.05 and self.first_higher != self.first_lower:
+            return "higher" if self.first_higher > self.first_lower else "lower"
+        return "not told apart"
+
     def describe(self) -> str:
-        """One line: both rates, the paired counts, the p-value, what was left out."""
+        """One line: both rates, the paired counts, the p-value and its verdict, what was left out."""
         left = f"; not measured yet: {', '.join(self.missing)}" if self.missing else ""
         pooled = " (pooled over rows)" if len(self.first) + len(self.second) > 2 else ""
+        said = "not told apart" if self.verdict == "not told apart" else f"the first {self.verdict}"
         return (
             f"{' + '.join(self.first)} {rate_text(self.first_hits, self.first_n)} vs "
             f"{' + '.join(self.second)} {rate_text(self.second_hits, self.second_n)} over "
             f"{self.cases} cases{pooled}; the first higher on {self.first_higher}, lower on "
-            f"{self.first_lower}, sign test p = {self.p_value:.2g}{left}"
+            f"{self.first_lower}, sign test p = {self.p_value:.2g}: {said}{left}"
         )
 
 
