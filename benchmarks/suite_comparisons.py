@@ -104,6 +104,15 @@ def pooled(
     return {"cases": [c for suite in suites for c in rows[suite][name]["cases"]]}
 
 
+def _success_verdict(runs: dict[str, dict[str, Any]], first: str, second: str) -> str | None:
+    """``first``'s success against ``second``'s, paired (``Comparison.verdict``); None when either
+    is not measured."""
+    from d2a_bench.evaluation.claims import compare
+
+    found = compare(runs, (first,), (second,), succeeded)
+    return None if found is None else found.verdict
+
+
 def ship_rule(rows: dict[str, dict[str, dict[str, Any]]], shipped: dict[str, dict[str, Any]]) -> str:
     """What ships, by the rule the issue fixed before any row was measured: ``full`` on the mix
     replaces the shipped ``ours`` if it replays >= :data:`SHIP_FLOOR` of ``standard`` and no
@@ -128,13 +137,9 @@ def ship_rule(rows: dict[str, dict[str, dict[str, Any]]], shipped: dict[str, dic
             found = compare({"full": mine, "shipped-ours": doc}, ("full",), ("shipped-ours",), succeeded)
             lines.append(f"  - {suite}: {found.describe() if found else 'no shared cases'}")
     heights = rows.get("heights", {})
-    beaten, untold = [], []
-    for base in BASELINES:
-        found = compare(heights, ("full",), (base,), succeeded)
-        if found is None:
-            untold.append(base)
-        elif found.verdict == "lower":
-            beaten.append(base)
+    said = {base: _success_verdict(heights, "full", base) for base in BASELINES}
+    beaten = [base for base, verdict in said.items() if verdict == "lower"]
+    untold = [base for base, verdict in said.items() if verdict is None]
     if beaten:
         lines.append(f"- heights: full is beaten by {', '.join(beaten)} (p < 0.05)")
     if not holds or beaten:
@@ -155,12 +160,7 @@ def ship_rule(rows: dict[str, dict[str, dict[str, Any]]], shipped: dict[str, dic
             succeeded,
         )
         assert found is not None
-        lost = [
-            s
-            for s in NEW_SUITES
-            if getattr(compare(rows[s], ("full-displacement",), ("full",), succeeded), "verdict", "")
-            == "lower"
-        ]
+        lost = [s for s in NEW_SUITES if _success_verdict(rows[s], "full-displacement", "full") == "lower"]
         leads = found.verdict == "higher" and not lost
         lines.append(f"- full-displacement against full over {', '.join(NEW_SUITES)}: {found.describe()}")
         if lost:
@@ -216,7 +216,7 @@ def summary_table(rows: dict[str, dict[str, dict[str, Any]]]) -> str:
     """Every row against every suite on one screen (the README's comparison): success with its
     Wilson interval and, beside ``full``'s, the cases only ``full`` / only the row replays with the
     sign test's p; then the row's training steps and CPU minutes."""
-    from d2a_bench.evaluation.report import paired
+    from d2a_bench.evaluation.claims import compare
 
     names = [n for n in ROWS if any(n in docs for docs in rows.values())]
     lines = [
@@ -233,15 +233,15 @@ def summary_table(rows: dict[str, dict[str, dict[str, Any]]]) -> str:
             record = record or doc.get("ablation")
             low, high = (100 * v for v in doc["success_ci95"])
             cell = f"{100 * doc['success_rate']:.0f} ({low:.0f}-{high:.0f})"
-            full = rows[suite].get("full")
-            test = None if name == "full" or full is None else paired(full, doc)
+            test = None if name == "full" else compare(rows[suite], ("full",), (name,), succeeded)
             if test is not None:
-                cell += f"; {test['only_a']} / {test['only_b']}, p = {test['p_value']:.2g}"
+                cell += f"; {test.first_higher} / {test.first_lower}, p = {test.p_value:.2g}"
             cells.append(cell)
-        steps, cpu = ("", "") if record is None else (str(record.get("steps", "")), "")
-        if record is not None:
-            shared = record.get("weights_of")
-            cpu = f"{shared}'s weights" if shared else f"{record.get('denoiser_cpu_min', 0):.0f}"
+        record = record or {}
+        cpu = f"{record['denoiser_cpu_min']:.0f}" if "denoiser_cpu_min" in record else ""
+        if "weights_of" in record:
+            cpu = f"{record['weights_of']}'s weights"
+        steps = str(record.get("steps", ""))
         label = f"`{name}` ({JUDGE_NAMES[ROWS[name].judge]})"
         lines.append(f"| {label} | " + " | ".join(cells) + f" | {steps} | {cpu} |")
     return "\n".join(lines) + "\n"
