@@ -399,8 +399,12 @@ def main() -> None:
     args = parser.parse_args()
 
     results = Path(args.results)
-    rows = load_rows(results)
+    if not results.is_dir():
+        parser.error(f"--results {results} is not a folder (mix_rows.py score keeps the rows there)")
     out = Path(args.out) if args.out else None
+    if out is not None and out.exists() and not out.is_dir():
+        parser.error(f"--out {out} is a file, not a folder")
+    rows = load_rows(results)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
     summary = summary_table(rows)

@@ -115,3 +115,20 @@ def test_the_summary_table_pairs_each_row_with_full_on_each_suite(scripts):
     assert full.startswith("| `full` (RGB-D) | 90 (50-90) |") and full.endswith("| 14000 | 358 |")
     assert "| 20 (50-90); 8 / 1, p = 0.039 |" in tora and tora.startswith("| `tora-sim` (RGB)")
     assert swap.endswith("| 14000 | full's weights |") and "0 / 1, p = 1 |" in swap
+
+
+@pytest.mark.parametrize(
+    ("script", "argv", "said"),
+    [
+        ("mix_rows.py", ["--steps", "0", "status"], "--steps must be at least 1, not 0"),
+        ("mix_rows.py", ["--val-cases", "-2", "status"], "--val-cases must be at least 1, not -2"),
+        ("suite_comparisons.py", ["--results", "no/such/folder"], "is not a folder"),
+    ],
+)
+def test_the_drivers_refuse_bad_input_in_one_line(tmp_path, script, argv, said):
+    import subprocess
+
+    done = subprocess.run(
+        [sys.executable, str(BENCH / script), *argv], capture_output=True, text=True, cwd=tmp_path
+    )
+    assert done.returncode == 2 and said in done.stderr.strip().splitlines()[-1]
