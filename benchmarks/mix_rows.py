@@ -91,6 +91,15 @@ def checkpoint(args: argparse.Namespace, name: str) -> Path:
     return Path(args.work) / f"{ROWS[name].variant}.pt"
 
 
+def weights(args: argparse.Namespace, name: str) -> Path:
+    """The weights a row is scored with and its record read from: the work checkpoint (which
+    generates with its weight average, as its release does), else, where the work folder was lost
+    after the row completed, its float16 release kept here (``<variant>.release.pt``)."""
+    work = checkpoint(args, name)
+    release = RESULTS / f"{ROWS[name].variant}.release.pt"
+    return work if work.is_file() or not release.is_file() else release
+
+
 def train_argv(args: argparse.Namespace, name: str) -> list[str]:
     """The row's ``train-generator`` command line (without the program name)."""
     argv = ["train-generator", "--data", args.data, "--val", args.val, "--variant", ROWS[name].variant]
@@ -98,6 +107,8 @@ def train_argv(args: argparse.Namespace, name: str) -> list[str]:
     argv += ["--autoencoder-from", AUTOENCODER, *shlex.split(RECIPE)]
     every = args.val_every or ROWS[name].val_every
     argv += ["--val-cases", str(args.val_cases), "--val-every", str(every)]
+    if args.restart_from:
+        argv += ["--restart-from", args.restart_from]
     return argv
 
 
@@ -105,7 +116,7 @@ def _trained_state(args: argparse.Namespace, name: str) -> dict[str, Any]:
     """The row's training state; one line and exit 1 when it has no checkpoint yet."""
     from d2a_bench.checkpoint_io import load_checkpoint
 
-    ckpt = checkpoint(args, name)
+    ckpt = weights(args, name)
     if not ckpt.is_file():
         raise SystemExit(f"{name}: no checkpoint at {ckpt}; train it first (mix_rows.py train {name})")
     state: dict[str, Any] = load_checkpoint(ckpt)["state"]
@@ -133,7 +144,7 @@ def trained(args: argparse.Namespace, name: str) -> bool:
     """Whether the row's training checkpoint is complete."""
     from d2a_bench.checkpoint_io import load_checkpoint
 
-    ckpt = checkpoint(args, name)
+    ckpt = weights(args, name)
     return ckpt.is_file() and bool(load_checkpoint(ckpt)["state"].get("complete"))
 
 
@@ -142,7 +153,7 @@ def train(args: argparse.Namespace, name: str) -> None:
     if not ROWS[name].trains:
         return
     if trained(args, name):
-        print(f"{name}: trained ({checkpoint(args, name)})", flush=True)
+        print(f"{name}: trained ({weights(args, name)})", flush=True)
         return
     _run(train_argv(args, name))
 
@@ -162,7 +173,7 @@ def score(args: argparse.Namespace, name: str) -> None:
             continue
         out = Path(args.work) / "eval" / suite / name
         argv = ["evaluate", "--method", "ours", "--variant", row.variant, "--policy", row.judge]
-        argv += ["--method-option", f"checkpoint={checkpoint(args, name)}", "--suite", suite]
+        argv += ["--method-option", f"checkpoint={weights(args, name)}", "--suite", suite]
         argv += ["--out", str(out), "--workers", str(args.workers), "--no-videos"]
         _run(argv)
         doc = json.loads((out / "results.json").read_text())
@@ -179,7 +190,7 @@ def card(args: argparse.Namespace, name: str) -> None:
     if not ROWS[name].trains:
         raise SystemExit(f"{name} reads {ROWS[name].variant}'s weights: its card is that row's")
     log = _trained_state(args, name)["log"]
-    ckpt = checkpoint(args, name)
+    ckpt = weights(args, name)
     command = (
         "python benchmarks/mix_rows.py train "
         + name
@@ -200,7 +211,7 @@ def status(args: argparse.Namespace) -> None:
     print("| row | judge | trained | " + " | ".join(SUITES) + " |")
     print("|---|---|---|" + "---|" * len(SUITES))
     for name, row in ROWS.items():
-        ckpt = checkpoint(args, name)
+        ckpt = weights(args, name)
         progress = "no"
         if ckpt.is_file():
             state = load_checkpoint(ckpt)["state"]
@@ -227,6 +238,11 @@ def main() -> None:
     parser.add_argument("--suites", type=lambda s: s.split(","), default=list(SUITES))
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--partial", action="store_true", help="score a row whose training is not complete")
+    parser.add_argument(
+        "--restart-from",
+        metavar="RELEASE",
+        help="one row whose work checkpoint is lost: go on from its float16 release (a fresh optimizer)",
+    )
     args = parser.parse_args()
     for flag in ("steps", "val_cases", "val_every", "workers"):
         value = getattr(args, flag)
@@ -235,6 +251,8 @@ def main() -> None:
     unknown = [r for r in args.rows if r not in ROWS]
     if unknown:
         parser.error(f"unknown rows {unknown}; choose from {', '.join(ROWS)}")
+    if args.restart_from and (len(args.rows) != 1 or args.command not in ("train", "queue")):
+        parser.error("--restart-from goes on with one row's training: train or queue, one row")
     if args.command == "status":
         status(args)
         return

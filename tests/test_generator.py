@@ -489,6 +489,13 @@ def test_a_weight_average_is_kept_resumed_and_released(small_dataset, trained, t
     last = load_checkpoint(out)
     assert torch.allclose(shipped["model"][name].float(), last["ema"][name], atol=1e-2)
     assert shipped["state"]["released"] == "weight average"
+    # Evaluating the training checkpoint means its average too (what validation measured), not
+    # the last weights: it and its release load the same denoiser, to float16 rounding.
+    resumable, release = (load_generator(p).model.state_dict() for p in (out, tmp_path / "release.pt"))
+    assert torch.allclose(resumable[name], last["ema"][name]) and not torch.equal(
+        resumable[name], last["model"][name]
+    )
+    assert torch.allclose(resumable[name], release[name], atol=1e-2)
     card = model_card(tmp_path / "release.pt", "d2a-bench train-generator ...")
     assert "weight average: decay 0.5" in card and "x3 on the object" in card
     assert "trained only at the timesteps of its" in card

@@ -30,7 +30,13 @@ def test_every_rows_commands_parse_and_name_a_registered_variant(scripts):
 
     mix_rows, comparisons = scripts
     args = argparse.Namespace(
-        data="data/mix2000", val="data/mixval100", work="w", steps=14000, val_cases=40, val_every=None
+        data="data/mix2000",
+        val="data/mixval100",
+        work="w",
+        steps=14000,
+        val_cases=40,
+        val_every=None,
+        restart_from=None,
     )
     for name, row in mix_rows.ROWS.items():
         assert row.variant in VARIANTS and row.judge in ("rgb", "rgbd")
@@ -40,8 +46,26 @@ def test_every_rows_commands_parse_and_name_a_registered_variant(scripts):
         assert VARIANTS[row.variant].depth or row.judge == "rgb"
         assert row.trains == (name != "full-rgb-judge")
     assert mix_rows.checkpoint(args, "full-rgb-judge") == mix_rows.checkpoint(args, "full")
+    restarted = argparse.Namespace(**{**vars(args), "restart_from": "r.release.pt"})
+    assert build_parser().parse_args(mix_rows.train_argv(restarted, "point")).restart_from == "r.release.pt"
     claimed = comparisons.DEPTH_ROWS + comparisons.FLAT_ROWS + comparisons.TABLE3 + comparisons.BASELINES
     assert set(claimed) <= set(mix_rows.ROWS)
+
+
+def test_a_row_is_scored_with_its_work_checkpoint_else_its_kept_release(scripts, tmp_path, monkeypatch):
+    """The work folder lost after a row completed: the row (and its judge swap) reads the float16
+    release kept beside its results; a row with neither has no weights to score."""
+    mix_rows, _ = scripts
+    monkeypatch.setattr(mix_rows, "RESULTS", tmp_path / "results")
+    args = argparse.Namespace(work=str(tmp_path / "work"))
+    assert mix_rows.weights(args, "full") == tmp_path / "work" / "full.pt"  # neither: where it will be
+    (tmp_path / "results").mkdir()
+    (tmp_path / "results" / "full.release.pt").write_bytes(b"")
+    assert mix_rows.weights(args, "full-rgb-judge") == tmp_path / "results" / "full.release.pt"
+    (tmp_path / "work").mkdir()
+    (tmp_path / "work" / "full.pt").write_bytes(b"")
+    assert mix_rows.weights(args, "full") == tmp_path / "work" / "full.pt"
+    assert mix_rows.weights(args, "point") == tmp_path / "work" / "point.pt"
 
 
 def _run(successes: list[bool], seed0: int) -> dict:
@@ -122,6 +146,8 @@ def test_the_summary_table_pairs_each_row_with_full_on_each_suite(scripts):
     [
         ("mix_rows.py", ["--steps", "0", "status"], "--steps must be at least 1, not 0"),
         ("mix_rows.py", ["--val-cases", "-2", "status"], "--val-cases must be at least 1, not -2"),
+        ("mix_rows.py", ["score", "full", "--restart-from", "r.pt"], "train or queue, one row"),
+        ("mix_rows.py", ["train", "--restart-from", "r.pt"], "train or queue, one row"),
         ("suite_comparisons.py", ["--results", "no/such/folder"], "is not a folder"),
     ],
 )

@@ -66,6 +66,15 @@ def read_checkpoint(path: Path) -> dict[str, Any]:
     return ckpt
 
 
+def released_weights(ckpt: dict[str, Any]) -> dict[str, Any]:
+    """The denoiser weights a checkpoint stands for: the weight average where the run kept one
+    (``ema_decay``; what its validation measured and its release ships), else the weights. The
+    buffers are the model's (the average keeps parameters only)."""
+    if "ema" not in ckpt:
+        return dict(ckpt["model"])
+    return {k: ckpt["ema"].get(k, v) for k, v in ckpt["model"].items()}
+
+
 def export_release(checkpoint: Path, release: Path) -> Path:
     """A shippable copy: weights in float16 (loaded back as float32), configs and logs, no optimizer;
     the weight average in place of the weights when the run kept one (``ema_decay``)."""
@@ -83,12 +92,11 @@ def export_release(checkpoint: Path, release: Path) -> Path:
         )
         if k in ckpt
     }
-    if "ema" in ckpt:  # trained with a weight average: it is what ships (the buffers are the model's)
-        ckpt = {**ckpt, "model": {k: ckpt["ema"].get(k, v) for k, v in ckpt["model"].items()}}
+    if "ema" in ckpt:  # trained with a weight average: it is what ships
         keep["state"] = {**keep["state"], "released": "weight average"}
     for part in ("model", "autoencoder"):  # a paper-config checkpoint has no autoencoder of its own
         if part in ckpt:
-            keep[part] = half_floats(ckpt[part])
+            keep[part] = half_floats(released_weights(ckpt) if part == "model" else ckpt[part])
     release.parent.mkdir(parents=True, exist_ok=True)
     save_checkpoint(release, keep)
     return release

@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from d2a_bench.autoencoder.modeling_autoencoder import FrameAutoencoder
 from d2a_bench.conditioning.case import Case
 from d2a_bench.errors import InvalidArgumentError
+from d2a_bench.generator.checkpoint import released_weights
 from d2a_bench.generator.conditioning import Conditions, case_conditions, object_encoder
 from d2a_bench.generator.configuration_generator import GeneratorConfig
 from d2a_bench.generator.text_encoder import TextEncoder, get_text_encoder
@@ -226,10 +227,11 @@ class Draw2ActPipeline:
 
 def from_checkpoint(ckpt: dict[str, Any], config: GeneratorConfig, dtype: str = "auto") -> Draw2ActPipeline:
     """The pipeline of a tiny-config checkpoint (read by ``generator.checkpoint.read_checkpoint``):
-    its U-Net and frame autoencoder, float16 release weights loaded back as float32."""
+    its U-Net and frame autoencoder, float16 release weights loaded back as float32. A training
+    checkpoint that keeps a weight average generates with the average, as its release would."""
     text = Draw2ActPipeline.text_encoder(config)
     model = build_denoiser(config, text.dim)
-    model.load_state_dict({k: v.float() for k, v in ckpt["model"].items()})
+    model.load_state_dict({k: v.float() for k, v in released_weights(ckpt).items()})
     ae = FrameAutoencoder(config.autoencoder)
     ae.load_state_dict({k: v.float() for k, v in ckpt["autoencoder"].items()})
     return Draw2ActPipeline(config, ae, model, text, dtype)
