@@ -83,7 +83,9 @@ RESULTS = Path("benchmarks/results/mix_rows")
 
 def _run(argv: list[str]) -> None:
     print("$ d2a-bench " + shlex.join(argv), flush=True)
-    subprocess.run([sys.executable, "-m", "d2a_bench", *argv], check=True)
+    done = subprocess.run([sys.executable, "-m", "d2a_bench", *argv])
+    if done.returncode:  # the command said why on its own stderr; one line here, not a traceback
+        raise SystemExit(f"d2a-bench {argv[0]} exited with {done.returncode}; the row stops here")
 
 
 def checkpoint(args: argparse.Namespace, name: str) -> Path:
@@ -253,6 +255,8 @@ def main() -> None:
         parser.error(f"unknown rows {unknown}; choose from {', '.join(ROWS)}")
     if args.restart_from and (len(args.rows) != 1 or args.command not in ("train", "queue")):
         parser.error("--restart-from goes on with one row's training: train or queue, one row")
+    if args.restart_from and not Path(args.restart_from).is_file():
+        parser.error(f"--restart-from {args.restart_from}: not a release file")
     if args.command == "status":
         status(args)
         return

@@ -148,6 +148,7 @@ def test_the_summary_table_pairs_each_row_with_full_on_each_suite(scripts):
         ("mix_rows.py", ["--val-cases", "-2", "status"], "--val-cases must be at least 1, not -2"),
         ("mix_rows.py", ["score", "full", "--restart-from", "r.pt"], "train or queue, one row"),
         ("mix_rows.py", ["train", "--restart-from", "r.pt"], "train or queue, one row"),
+        ("mix_rows.py", ["train", "point", "--restart-from", "no.pt"], "no.pt: not a release file"),
         ("suite_comparisons.py", ["--results", "no/such/folder"], "is not a folder"),
     ],
 )

@@ -94,9 +94,9 @@ def export_release(checkpoint: Path, release: Path) -> Path:
     }
     if "ema" in ckpt:  # trained with a weight average: it is what ships
         keep["state"] = {**keep["state"], "released": "weight average"}
-    for part in ("model", "autoencoder"):  # a paper-config checkpoint has no autoencoder of its own
-        if part in ckpt:
-            keep[part] = half_floats(released_weights(ckpt) if part == "model" else ckpt[part])
+    keep["model"] = half_floats(released_weights(ckpt))
+    if "autoencoder" in ckpt:  # a paper-config checkpoint has no autoencoder of its own
+        keep["autoencoder"] = half_floats(ckpt["autoencoder"])
     release.parent.mkdir(parents=True, exist_ok=True)
     save_checkpoint(release, keep)
     return release
